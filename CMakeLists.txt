@@ -1,0 +1,34 @@
+cmake_minimum_required(VERSION 3.20)
+project(kiln VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(KILN_BUILD_TESTS "Build unit and end-to-end tests and benchmarks" ON)
+option(KILN_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(KilnDependencies)
+
+add_compile_options(-Wall -Wextra)
+
+# formats/: file formats, no knowledge of the graph.
+# baker/: graph engine, operators, generators, CLI.
+# packer/: GeoBuffer programs and pack assembly.
+add_subdirectory(formats)
+add_subdirectory(baker)
+add_subdirectory(packer)
+add_subdirectory(baker/cli)
+
+if(KILN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(KILN_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

@@ -1,0 +1,5 @@
+file(GLOB KILN_CLI_SOURCES CONFIGURE_DEPENDS *.cpp)
+add_executable(kiln ${KILN_CLI_SOURCES})
+target_link_libraries(kiln PRIVATE kiln_bake CLI11::CLI11)
+target_compile_definitions(kiln PRIVATE KILN_VERSION="${PROJECT_VERSION}")
+install(TARGETS kiln RUNTIME DESTINATION bin)

@@ -1,0 +1,41 @@
+// The material value: glTF's metallic-roughness model. Textures are shared,
+// never copied; each carries the content hash of the op that made it so that
+// writers can store a texture used twice only once.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <glm/glm.hpp>
+
+#include "baker/graph/hash.h"
+#include "baker/texture/texture.h"
+
+namespace kiln {
+
+struct MaterialTexture {
+  std::shared_ptr<const Texture> texture;  // null when the slot is unused
+  Hash128 hash;                            // content hash of the producing op
+  explicit operator bool() const { return texture != nullptr; }
+};
+
+struct Material {
+  std::string name;  // the op id
+  glm::vec4 base_color_factor{1.0f};
+  float metallic_factor = 0.0f;
+  float roughness_factor = 1.0f;
+  glm::vec3 emissive_factor{0.0f};
+  float normal_scale = 1.0f;
+  float occlusion_strength = 1.0f;
+  bool double_sided = false;
+
+  MaterialTexture base_color;          // sRGB colour
+  MaterialTexture metallic_roughness;  // linear: G roughness, B metallic (glTF)
+  MaterialTexture normal;              // linear tangent-space normal map
+  MaterialTexture occlusion;           // linear: R occlusion
+  MaterialTexture emissive;            // sRGB colour
+
+  size_t bytes() const { return sizeof(Material); }
+};
+
+}  // namespace kiln

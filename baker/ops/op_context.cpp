@@ -1,0 +1,31 @@
+#include "baker/ops/op_context.h"
+
+namespace kiln {
+
+glm::vec2 OpContext::param_vec2(const char* name) const {
+  const auto& a = params_.at(name);
+  return {a.at(0).get<float>(), a.at(1).get<float>()};
+}
+
+glm::vec3 OpContext::param_vec3(const char* name) const {
+  const auto& a = params_.at(name);
+  return {a.at(0).get<float>(), a.at(1).get<float>(), a.at(2).get<float>()};
+}
+
+glm::vec4 OpContext::param_color(const char* name) const {
+  const auto& a = params_.at(name);
+  return {a.at(0).get<float>(), a.at(1).get<float>(), a.at(2).get<float>(), a.at(3).get<float>()};
+}
+
+std::filesystem::path OpContext::param_file(const char* name) const {
+  std::filesystem::path p = params_.at(name).get<std::string>();
+  return p.is_absolute() ? p : dir_ / p;
+}
+
+int OpContext::input_index(std::string_view name) const {
+  for (size_t i = 0; i < inputs_.count(); ++i)
+    if (inputs_.name(i) == name) return int(i);
+  return -1;
+}
+
+}  // namespace kiln

@@ -1,0 +1,90 @@
+// What an op's run function sees: its parameters (validated, defaults filled
+// in), its inputs, and a way to report errors that name the parameter.
+#pragma once
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "baker/graph/hash.h"
+#include "baker/graph/value.h"
+
+namespace kiln {
+
+// Thrown by an op for bad input it could only detect while running. `param`
+// names the offending parameter (empty when it is not about one).
+class OpError : public std::runtime_error {
+ public:
+  OpError(std::string param, const std::string& message)
+      : std::runtime_error(message), param_(std::move(param)) {}
+  const std::string& param() const { return param_; }
+
+ private:
+  std::string param_;
+};
+
+// Supplies inputs to an op. The evaluator implements it: `take` moves a result
+// out when this op is its last consumer and copies it otherwise.
+class InputSource {
+ public:
+  virtual ~InputSource() = default;
+  virtual size_t count() const = 0;
+  virtual const Value& peek(size_t i) const = 0;
+  virtual Value take(size_t i) = 0;
+  virtual Hash128 hash(size_t i) const = 0;
+  // Name of the declared input that input i was bound to.
+  virtual const std::string& name(size_t i) const = 0;
+};
+
+class OpContext {
+ public:
+  OpContext(const nlohmann::json& params, InputSource& inputs, std::filesystem::path project_dir,
+            std::string op_id)
+      : params_(params), inputs_(inputs), dir_(std::move(project_dir)), id_(std::move(op_id)) {}
+
+  const std::string& op_id() const { return id_; }
+
+  int param_int(const char* name) const { return params_.at(name).get<int>(); }
+  float param_float(const char* name) const { return params_.at(name).get<float>(); }
+  bool param_bool(const char* name) const { return params_.at(name).get<bool>(); }
+  std::string param_string(const char* name) const { return params_.at(name).get<std::string>(); }
+  glm::vec2 param_vec2(const char* name) const;
+  glm::vec3 param_vec3(const char* name) const;
+  glm::vec4 param_color(const char* name) const;
+  // Resolved against the directory of the project file that declared the op.
+  std::filesystem::path param_file(const char* name) const;
+
+  // Inputs in the order the op declared them (variadic ones expanded in place).
+  size_t input_count() const { return inputs_.count(); }
+  // Index of the first input bound to declared input `name`, or -1 if absent.
+  int input_index(std::string_view name) const;
+  const Value& input(size_t i) const { return inputs_.peek(i); }
+  Hash128 input_hash(size_t i) const { return inputs_.hash(i); }
+
+  template <class T>
+  const T& input_as(size_t i) const {
+    return *std::get<std::shared_ptr<T>>(inputs_.peek(i));
+  }
+  // A result the op may modify: moved when this op is its only remaining
+  // consumer, copied otherwise.
+  template <class T>
+  std::shared_ptr<T> take_as(size_t i) {
+    return std::get<std::shared_ptr<T>>(inputs_.take(i));
+  }
+  // The shared, read-only handle (for values that are referenced, not changed).
+  template <class T>
+  std::shared_ptr<const T> share_as(size_t i) const {
+    return std::get<std::shared_ptr<T>>(inputs_.peek(i));
+  }
+
+ private:
+  const nlohmann::json& params_;
+  InputSource& inputs_;
+  std::filesystem::path dir_;
+  std::string id_;
+};
+
+}  // namespace kiln

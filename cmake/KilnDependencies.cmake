@@ -1,0 +1,80 @@
+# Finds every dependency kiln uses, all from Debian 12 packages. A missing one
+# stops the configure step with the name of the Debian package to install
+# (the full list is in packages.txt).
+
+macro(kiln_require found pkg what)
+  if(NOT ${found})
+    message(FATAL_ERROR
+      "kiln: ${what} not found. Install the Debian package: apt-get install ${pkg}\n"
+      "(or run tools/install-deps, which installs everything in packages.txt)")
+  endif()
+endmacro()
+
+find_package(TBB CONFIG QUIET)
+kiln_require(TBB_FOUND libtbb-dev "oneTBB")
+
+find_package(zstd CONFIG QUIET)
+kiln_require(zstd_FOUND libzstd-dev "zstd")
+
+find_package(meshoptimizer CONFIG QUIET)
+kiln_require(meshoptimizer_FOUND libmeshoptimizer-dev "meshoptimizer")
+
+find_package(draco CONFIG QUIET)
+kiln_require(draco_FOUND libdraco-dev "Draco")
+
+find_package(TinyGLTF CONFIG QUIET)
+kiln_require(TinyGLTF_FOUND libtinygltf-dev "tinygltf")
+
+find_package(nlohmann_json 3.10 CONFIG QUIET)
+kiln_require(nlohmann_json_FOUND nlohmann-json3-dev "nlohmann-json")
+
+find_package(CLI11 CONFIG QUIET)
+kiln_require(CLI11_FOUND libcli11-dev "CLI11")
+
+find_package(fmt CONFIG QUIET)
+kiln_require(fmt_FOUND libfmt-dev "fmt")
+
+find_package(glm CONFIG QUIET)
+kiln_require(glm_FOUND libglm-dev "GLM")
+
+find_package(Imath CONFIG QUIET)
+kiln_require(Imath_FOUND libimath-dev "Imath")
+
+find_package(OpenImageIO CONFIG QUIET)
+kiln_require(OpenImageIO_FOUND libopenimageio-dev "OpenImageIO")
+# Debian's OpenImageIO target names /usr/include/opencv4, which only exists
+# when OpenCV is installed; CMake refuses targets with missing include dirs.
+set_target_properties(OpenImageIO::OpenImageIO PROPERTIES
+  INTERFACE_INCLUDE_DIRECTORIES "/usr/include")
+if(TARGET OpenImageIO::OpenImageIO_Util)
+  set_target_properties(OpenImageIO::OpenImageIO_Util PROPERTIES
+    INTERFACE_INCLUDE_DIRECTORIES "/usr/include")
+endif()
+
+find_package(embree 3 CONFIG QUIET)
+kiln_require(embree_FOUND libembree-dev "Embree 3")
+
+# OpenSubdiv's CMake config names static libraries Debian does not ship.
+find_path(OPENSUBDIV_INCLUDE_DIR opensubdiv/far/topologyRefiner.h)
+find_library(OPENSUBDIV_CPU_LIBRARY osdCPU)
+if(OPENSUBDIV_INCLUDE_DIR AND OPENSUBDIV_CPU_LIBRARY)
+  set(OpenSubdiv_OK TRUE)
+  add_library(kiln_opensubdiv INTERFACE)
+  target_include_directories(kiln_opensubdiv INTERFACE ${OPENSUBDIV_INCLUDE_DIR})
+  target_link_libraries(kiln_opensubdiv INTERFACE ${OPENSUBDIV_CPU_LIBRARY})
+endif()
+kiln_require(OpenSubdiv_OK libosd-dev "OpenSubdiv")
+
+# xxHash ships no CMake config; its header is all we need (XXH_INLINE_ALL).
+find_path(XXHASH_INCLUDE_DIR xxhash.h)
+if(XXHASH_INCLUDE_DIR AND EXISTS "${XXHASH_INCLUDE_DIR}/xxh3.h")
+  set(xxHash_OK TRUE)
+endif()
+kiln_require(xxHash_OK libxxhash-dev "xxHash")
+
+if(KILN_BUILD_TESTS)
+  find_package(GTest CONFIG QUIET)
+  kiln_require(GTest_FOUND "libgtest-dev libgmock-dev" "GoogleTest")
+  find_package(benchmark CONFIG QUIET)
+  kiln_require(benchmark_FOUND libbenchmark-dev "Google Benchmark")
+endif()

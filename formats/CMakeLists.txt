@@ -1,0 +1,22 @@
+# File formats. Nothing here knows about the graph or the operators.
+
+add_library(kiln_io STATIC io/atomic_file.cpp)
+target_include_directories(kiln_io PUBLIC ${PROJECT_SOURCE_DIR})
+
+file(GLOB KILN_PROJECT_FORMAT_SOURCES CONFIGURE_DEPENDS project/*.cpp)
+add_library(kiln_project_format STATIC ${KILN_PROJECT_FORMAT_SOURCES})
+target_link_libraries(kiln_project_format PUBLIC kiln_io nlohmann_json::nlohmann_json fmt::fmt)
+
+# The pack reader is kept dependency-light (zstd, xxHash) so runtimes can embed it.
+file(GLOB KILN_PACK_SOURCES CONFIGURE_DEPENDS pack/*.cpp)
+add_library(kiln_pack STATIC ${KILN_PACK_SOURCES})
+target_include_directories(kiln_pack PUBLIC ${PROJECT_SOURCE_DIR} ${XXHASH_INCLUDE_DIR})
+target_link_libraries(kiln_pack PUBLIC kiln_io zstd::libzstd_shared)
+
+file(GLOB KILN_IMAGE_SOURCES CONFIGURE_DEPENDS image/*.cpp)
+add_library(kiln_image STATIC ${KILN_IMAGE_SOURCES})
+target_link_libraries(kiln_image PUBLIC kiln_io OpenImageIO::OpenImageIO)
+
+file(GLOB KILN_GLTF_SOURCES CONFIGURE_DEPENDS gltf/*.cpp)
+add_library(kiln_gltf STATIC ${KILN_GLTF_SOURCES})
+target_link_libraries(kiln_gltf PUBLIC kiln_io glm::glm TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
