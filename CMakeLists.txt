@@ -17,6 +17,16 @@ include(KilnDependencies)
 
 add_compile_options(-Wall -Wextra)
 
+if(KILN_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "KILN_BUILD_FUZZ needs clang: CC=clang CXX=clang++ cmake ...")
+  endif()
+  # Everything is instrumented for coverage and checked by ASan and UBSan;
+  # only the fuzz targets link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # formats/: file formats, no knowledge of the graph.
 # baker/: graph engine, operators, generators, CLI.
 # packer/: GeoBuffer programs and pack assembly.

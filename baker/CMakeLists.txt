@@ -6,8 +6,10 @@ target_include_directories(kiln_core PUBLIC ${PROJECT_SOURCE_DIR} ${XXHASH_INCLU
 target_link_libraries(kiln_core PUBLIC kiln_project_format glm::glm TBB::tbb fmt::fmt
   nlohmann_json::nlohmann_json)
 
-# Operators register themselves at static-initialisation time, so they are an
-# OBJECT library: every object file is linked, none is dropped as unreferenced.
+# Operators register themselves at static-initialisation time, so nothing
+# references their object files: in a static library the linker would drop
+# them. They are an OBJECT library whose objects kiln_engine adds to every
+# executable directly.
 file(GLOB KILN_OP_SOURCES CONFIGURE_DEPENDS ops/texture_*.cpp ops/mesh_*.cpp ops/material*.cpp
   ops/bake_*.cpp)
 add_library(kiln_ops OBJECT ${KILN_OP_SOURCES})
@@ -16,4 +18,9 @@ target_link_libraries(kiln_ops PUBLIC kiln_core kiln_image)
 # The bake pipeline: project -> graph -> ops -> packer -> writers.
 file(GLOB KILN_BAKE_SOURCES CONFIGURE_DEPENDS bake/*.cpp)
 add_library(kiln_bake STATIC ${KILN_BAKE_SOURCES})
-target_link_libraries(kiln_bake PUBLIC kiln_core kiln_ops kiln_packer kiln_pack kiln_gltf kiln_image)
+target_link_libraries(kiln_bake PUBLIC kiln_core kiln_packer kiln_pack kiln_gltf kiln_image)
+
+# What executables link: the pipeline plus every operator.
+add_library(kiln_engine INTERFACE)
+target_sources(kiln_engine INTERFACE $<TARGET_OBJECTS:kiln_ops>)
+target_link_libraries(kiln_engine INTERFACE kiln_bake kiln_ops)

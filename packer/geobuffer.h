@@ -4,12 +4,14 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <glm/glm.hpp>
 
 namespace kiln {
 
+// Values equal the pack format's AttributeFormat ids (formats/pack/pack_format.h).
 enum class VertexFormat : uint8_t { Float32x2 = 1, Float32x3 = 2, Float32x4 = 3 };
 
 // One attribute of an interleaved vertex.
@@ -22,9 +24,11 @@ struct VertexAttribute {
 struct VertexLayout {
   std::vector<VertexAttribute> attributes;
   uint32_t stride = 0;
+  // The attribute with this semantic, or nullptr when the layout has none.
   const VertexAttribute* find(std::string_view semantic) const;
 };
 
+// Values equal the pack format's PrimitiveKind ids.
 enum class Primitive : uint8_t { Triangles = 1, Lines = 2, Points = 3 };
 
 struct GeoBuffer {

@@ -1,12 +1,13 @@
 include(GoogleTest)
 
-# Unit tests: one *_test.cpp per concern, each its own binary `test_<name>`,
+# Unit tests: one *_test.cpp per concern, each its own binary `<name>_test`,
 # discovered by ctest.
 file(GLOB KILN_UNIT_TEST_SOURCES CONFIGURE_DEPENDS unit/*_test.cpp)
 foreach(src ${KILN_UNIT_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE kiln_bake GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE kiln_engine GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     KILN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KILN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
@@ -16,7 +17,8 @@ endforeach()
 file(GLOB KILN_E2E_TEST_SOURCES CONFIGURE_DEPENDS e2e/*_test.cpp)
 if(KILN_E2E_TEST_SOURCES)
 add_executable(kiln_e2e_tests ${KILN_E2E_TEST_SOURCES})
-target_link_libraries(kiln_e2e_tests PRIVATE kiln_bake GTest::gtest GTest::gtest_main)
+target_link_libraries(kiln_e2e_tests PRIVATE kiln_engine GTest::gtest GTest::gtest_main)
+target_include_directories(kiln_e2e_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(kiln_e2e_tests kiln)
 target_compile_definitions(kiln_e2e_tests PRIVATE
   KILN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KILN_BINARY="$<TARGET_FILE:kiln>"
@@ -28,5 +30,27 @@ endif()
 file(GLOB KILN_BENCH_SOURCES CONFIGURE_DEPENDS bench/*_bench.cpp)
 if(KILN_BENCH_SOURCES)
   add_executable(kiln_bench ${KILN_BENCH_SOURCES})
-  target_link_libraries(kiln_bench PRIVATE kiln_bake benchmark::benchmark benchmark::benchmark_main)
+  target_link_libraries(kiln_bench PRIVATE kiln_engine benchmark::benchmark benchmark::benchmark_main)
+endif()
+
+# glTF validation: write_sample_glb writes sample scenes through the GLB writer
+# and the Khronos glTF validator (tests/tools/validate-gltf.mjs) must report no
+# error on them. Needs node at configure time and `npm ci --prefix tests/tools`
+# before running; without the npm package the test is reported as skipped.
+add_executable(write_sample_glb tools/write_sample_glb.cpp)
+target_link_libraries(write_sample_glb PRIVATE kiln_gltf kiln_image)
+find_program(KILN_NODE_EXECUTABLE node)
+set(KILN_VALIDATE_GLTF ${CMAKE_CURRENT_SOURCE_DIR}/tools/validate-gltf.mjs)
+if(KILN_NODE_EXECUTABLE)
+  set(KILN_GLTF_SAMPLES ${CMAKE_CURRENT_BINARY_DIR}/gltf_samples)
+  add_test(NAME gltf_sample_write COMMAND write_sample_glb ${KILN_GLTF_SAMPLES})
+  set_tests_properties(gltf_sample_write PROPERTIES FIXTURES_SETUP gltf_samples)
+  add_test(NAME gltf_validator_sample
+    COMMAND ${KILN_NODE_EXECUTABLE} ${KILN_VALIDATE_GLTF}
+      ${KILN_GLTF_SAMPLES}/cube.glb ${KILN_GLTF_SAMPLES}/mixed.glb ${KILN_GLTF_SAMPLES}/empty.glb)
+  # validate-gltf.mjs exits 3 when the validator package is not installed.
+  set_tests_properties(gltf_validator_sample PROPERTIES
+    FIXTURES_REQUIRED gltf_samples SKIP_RETURN_CODE 3 TIMEOUT 120)
+else()
+  message(STATUS "node not found: the glTF validator test (gltf_validator_sample) is disabled")
 endif()

@@ -1,1 +1,182 @@
-int main() { return 0; }
+// The `kiln` command: bake, check, ops, schema, inspect.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include <fmt/format.h>
+#include <CLI/CLI.hpp>
+
+#include "baker/bake/bake.h"
+#include "baker/cli/inspect.h"
+#include "baker/cli/progress.h"
+#include "baker/graph/project_schema.h"
+#include "baker/ops/registry.h"
+#include "formats/io/atomic_file.h"
+
+#ifndef KILN_VERSION
+#define KILN_VERSION "0.0.0"
+#endif
+
+namespace {
+
+using namespace kiln;
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailed = 1;
+constexpr int kExitUsage = 2;
+
+void print_diagnostics(const Diagnostics& d) {
+  for (const Diagnostic& x : d.all()) fmt::print(stderr, "{}\n", x.format());
+}
+
+int run_check(const std::vector<std::string>& projects) {
+  bool ok = true;
+  for (const std::string& p : projects) {
+    Diagnostics d;
+    bool good = check_project(p, d);
+    d.sort();
+    print_diagnostics(d);
+    fmt::print(stderr, "{}: {} ({} error{}, {} warning{})\n", p, good ? "ok" : "failed",
+               d.error_count(), d.error_count() == 1 ? "" : "s", d.warning_count(),
+               d.warning_count() == 1 ? "" : "s");
+    ok = ok && good;
+  }
+  return ok ? kExitOk : kExitFailed;
+}
+
+struct BakeArgs {
+  std::vector<std::string> projects;
+  std::string out_dir = "out";
+  int threads = 0;
+  std::string report;
+  bool quiet = false;
+  bool verbose = false;
+};
+
+int run_bake(const BakeArgs& a) {
+  auto t0 = std::chrono::steady_clock::now();
+  Verbosity v = a.quiet ? Verbosity::Quiet : a.verbose ? Verbosity::Verbose : Verbosity::Normal;
+  ProgressPrinter progress(v, isatty(STDERR_FILENO) != 0);
+  std::set<std::filesystem::path> claimed;
+  std::vector<BakeReport> reports;
+  bool ok = true;
+  for (const std::string& p : a.projects) {
+    BakeOptions o;
+    o.out_dir = a.out_dir;
+    o.threads = a.threads;
+    o.claimed_paths = &claimed;
+    o.on_progress = [&](const BakeProgress& e) { progress.on_event(e); };
+    if (v == Verbosity::Verbose) fmt::print(stderr, "kiln: baking {}\n", p);
+    Diagnostics d;
+    BakeReport r = bake_project(p, o, d);
+    progress.clear();
+    d.sort();
+    print_diagnostics(d);
+    size_t files = r.ok ? 1 : 0;
+    for (const ExportReport& e : r.exports) files += e.files.size();
+    if (r.ok) {
+      if (v != Verbosity::Quiet)
+        fmt::print(stderr, "kiln: baked {} ({}): {} op{} run, {} file{} in {}, {:.0f} ms\n",
+                   r.project, p, r.ops.size(), r.ops.size() == 1 ? "" : "s", files,
+                   files == 1 ? "" : "s", a.out_dir, r.ms);
+    } else {
+      fmt::print(stderr, "kiln: {} failed ({} error{}); nothing written\n", p, d.error_count(),
+                 d.error_count() == 1 ? "" : "s");
+      ok = false;
+    }
+    reports.push_back(std::move(r));
+  }
+  if (!a.report.empty()) {
+    double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    try {
+      write_file_atomic(a.report, report_json(reports, ms).dump(2) + "\n");
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "kiln: error: {}\n", e.what());
+      return kExitFailed;
+    }
+  }
+  return ok ? kExitOk : kExitFailed;
+}
+
+int run_ops(bool json, bool markdown) {
+  const Registry& reg = Registry::global();
+  if (json) {
+    std::cout << registry_json(reg).dump(2) << "\n";
+  } else if (markdown) {
+    std::cout << registry_markdown(reg);
+  } else {
+    for (const OpSpec* s : reg.all()) {
+      std::string ins;
+      for (const InputSpec& in : s->inputs)
+        ins += (ins.empty() ? "" : ", ") + in.name + (in.variadic ? "..." : "") +
+               (in.optional ? "?" : "");
+      fmt::print("{:<22} ({}) -> {:<8} {}\n", s->name, ins, value_type_name(s->output), s->doc);
+    }
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"kiln: bakes op-graph projects into packs and glTF previews"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("kiln ") + KILN_VERSION);
+
+  BakeArgs bake;
+  CLI::App* bake_cmd = app.add_subcommand(
+      "bake", "Bake projects into DIR: <name>.kpack, <export>.glb, <export>.png");
+  bake_cmd->add_option("projects", bake.projects, "Project files (*.kiln.json)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  bake_cmd->add_option("-o,--out", bake.out_dir, "Output directory")->capture_default_str();
+  bake_cmd->add_option("-j,--jobs", bake.threads, "Worker threads (default: all cores)")
+      ->check(CLI::Range(1, 1024));
+  bake_cmd->add_option("--report", bake.report,
+                       "Write a JSON report of ops, files, times and memory");
+  auto* quiet = bake_cmd->add_flag("-q,--quiet", bake.quiet, "Print only errors and warnings");
+  bake_cmd->add_flag("-v,--verbose", bake.verbose, "Print one line per op")->excludes(quiet);
+
+  std::vector<std::string> check_projects;
+  CLI::App* check_cmd =
+      app.add_subcommand("check", "Validate projects without baking; list every error");
+  check_cmd->add_option("projects", check_projects, "Project files")->required();
+
+  bool ops_json = false, ops_md = false;
+  CLI::App* ops_cmd = app.add_subcommand("ops", "Print the operator reference");
+  auto* ops_json_flag = ops_cmd->add_flag("--json", ops_json, "As JSON");
+  ops_cmd->add_flag("--markdown", ops_md, "As Markdown")->excludes(ops_json_flag);
+
+  CLI::App* schema_cmd = app.add_subcommand("schema", "Print the JSON Schema of project files");
+
+  std::string inspect_path;
+  bool inspect_json = false;
+  CLI::App* inspect_cmd = app.add_subcommand("inspect", "Summarise a .kpack or .glb file");
+  inspect_cmd->add_option("file", inspect_path, "A .kpack or .glb file")->required();
+  inspect_cmd->add_flag("--json", inspect_json, "As JSON");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    int rc = app.exit(e);
+    return rc == 0 ? kExitOk : kExitUsage;
+  }
+
+  try {
+    if (*bake_cmd) return run_bake(bake);
+    if (*check_cmd) return run_check(check_projects);
+    if (*ops_cmd) return run_ops(ops_json, ops_md);
+    if (*schema_cmd) {
+      std::cout << project_schema(Registry::global()).dump(2) << "\n";
+      return kExitOk;
+    }
+    if (*inspect_cmd) return run_inspect(inspect_path, inspect_json);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "kiln: error: {}\n", e.what());
+    return kExitFailed;
+  }
+  return kExitUsage;
+}

@@ -17,7 +17,8 @@ enum class ValueType { texture, mesh, material };
 const char* value_type_name(ValueType t);
 
 // A result held by the evaluator. Exactly one alternative is set.
-using Value = std::variant<std::shared_ptr<Texture>, std::shared_ptr<Mesh>, std::shared_ptr<Material>>;
+using Value =
+    std::variant<std::shared_ptr<Texture>, std::shared_ptr<Mesh>, std::shared_ptr<Material>>;
 
 ValueType value_type(const Value& v);
 

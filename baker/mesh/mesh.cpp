@@ -23,12 +23,14 @@ size_t Mesh::bytes() const {
 
 std::string mesh_consistency_error(const Mesh& m) {
   if (m.face_begin.empty() || m.face_begin.front() != 0) return "face_begin must start with 0";
-  if (m.face_begin.back() != m.corner_vertex.size()) return "face_begin does not end at corner count";
+  if (m.face_begin.back() != m.corner_vertex.size())
+    return "face_begin does not end at corner count";
   for (size_t f = 0; f < m.face_count(); ++f)
     if (m.face_begin[f + 1] < m.face_begin[f] + 3)
       return "face " + std::to_string(f) + " has fewer than 3 corners";
   for (uint32_t v : m.corner_vertex)
-    if (v >= m.positions.size()) return "corner refers to vertex " + std::to_string(v) + " out of range";
+    if (v >= m.positions.size())
+      return "corner refers to vertex " + std::to_string(v) + " out of range";
   if (!m.corner_normal.empty() && m.corner_normal.size() != m.corner_count())
     return "corner_normal size differs from corner count";
   if (!m.corner_uv0.empty() && m.corner_uv0.size() != m.corner_count())

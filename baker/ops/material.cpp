@@ -1,0 +1,69 @@
+// The material op: glTF metallic-roughness factors plus optional textures.
+#include <memory>
+
+#include "baker/material/material.h"
+#include "baker/ops/op_context.h"
+#include "baker/ops/registry.h"
+
+namespace kiln {
+namespace {
+
+// The bound texture of declared input `name`, or an empty slot.
+MaterialTexture texture_slot(const OpContext& ctx, const char* name) {
+  const int i = ctx.input_index(name);
+  if (i < 0) return {};
+  return {ctx.share_as<Texture>(size_t(i)), ctx.input_hash(size_t(i))};
+}
+
+Value run_material(OpContext& ctx) {
+  auto m = std::make_shared<Material>();
+  m->name = ctx.op_id();
+  m->base_color_factor = ctx.param_color("base_color_factor");
+  m->metallic_factor = ctx.param_float("metallic_factor");
+  m->roughness_factor = ctx.param_float("roughness_factor");
+  m->emissive_factor = ctx.param_vec3("emissive_factor");
+  m->normal_scale = ctx.param_float("normal_scale");
+  m->occlusion_strength = ctx.param_float("occlusion_strength");
+  m->double_sided = ctx.param_bool("double_sided");
+  m->base_color = texture_slot(ctx, "base_color");
+  m->metallic_roughness = texture_slot(ctx, "metallic_roughness");
+  m->normal = texture_slot(ctx, "normal");
+  m->occlusion = texture_slot(ctx, "occlusion");
+  m->emissive = texture_slot(ctx, "emissive");
+  return m;
+}
+
+InputSpec optional_texture(const char* name) {
+  InputSpec in{name, ValueType::texture};
+  in.optional = true;
+  return in;
+}
+
+OpSpec material_spec() {
+  OpSpec s;
+  s.name = "material";
+  s.version = 1;
+  s.doc = "A glTF metallic-roughness material; every texture is optional.";
+  s.inputs = {optional_texture("base_color"), optional_texture("metallic_roughness"),
+              optional_texture("normal"), optional_texture("occlusion"),
+              optional_texture("emissive")};
+  s.output = ValueType::material;
+  s.params = {
+      ParamSpec::Rgba("base_color_factor", glm::vec4(1.0f),
+                      "Multiplies the base colour texture (sRGB-encoded RGBA)."),
+      ParamSpec::Real("metallic_factor", 0.0, 0.0, 1.0, "Metalness; multiplies the texture's B."),
+      ParamSpec::Real("roughness_factor", 1.0, 0.0, 1.0, "Roughness; multiplies the texture's G."),
+      ParamSpec::Vector3("emissive_factor", glm::vec3(0.0f), 0.0, 1.0,
+                         "Emitted colour; multiplies the emissive texture."),
+      ParamSpec::Real("normal_scale", 1.0, 0.0, 10.0, "Strength of the normal map's X and Y."),
+      ParamSpec::Real("occlusion_strength", 1.0, 0.0, 1.0, "How much the occlusion map applies."),
+      ParamSpec::Boolean("double_sided", false, "Render back faces too (no culling)."),
+  };
+  s.run = run_material;
+  return s;
+}
+
+const OpRegistration material_reg{material_spec()};
+
+}  // namespace
+}  // namespace kiln

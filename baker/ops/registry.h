@@ -37,8 +37,10 @@ struct ParamSpec {
                           std::string doc);
   // RGBA in [0, 1]; colours are given as sRGB-encoded values.
   static ParamSpec Rgba(std::string name, glm::vec4 def, std::string doc);
-  static ParamSpec Vector2(std::string name, glm::vec2 def, double min, double max, std::string doc);
-  static ParamSpec Vector3(std::string name, glm::vec3 def, double min, double max, std::string doc);
+  static ParamSpec Vector2(std::string name, glm::vec2 def, double min, double max,
+                           std::string doc);
+  static ParamSpec Vector3(std::string name, glm::vec3 def, double min, double max,
+                           std::string doc);
   // A path relative to the project file that names the op.
   static ParamSpec Path(std::string name, std::string def, std::string doc);
 };

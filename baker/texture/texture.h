@@ -22,7 +22,9 @@ struct Texture {
   // Allocates a width x height texture filled with zeros. Caller checks sizes.
   Texture(int w, int h) : width(w), height(h), rgba(size_t(w) * size_t(h) * 4, 0) {}
 
-  uint16_t* pixel(int x, int y) { return rgba.data() + (size_t(y) * size_t(width) + size_t(x)) * 4; }
+  uint16_t* pixel(int x, int y) {
+    return rgba.data() + (size_t(y) * size_t(width) + size_t(x)) * 4;
+  }
   const uint16_t* pixel(int x, int y) const {
     return rgba.data() + (size_t(y) * size_t(width) + size_t(x)) * 4;
   }
@@ -37,6 +39,8 @@ inline uint16_t to_unorm16(float v) {
 }
 
 // Converts a 16-bit channel to [0, 1].
-inline float from_unorm16(uint16_t v) { return float(v) * (1.0f / 65535.0f); }
+inline float from_unorm16(uint16_t v) {
+  return float(v) * (1.0f / 65535.0f);
+}
 
 }  // namespace kiln

@@ -38,8 +38,10 @@ struct GltfPrimitive {
   std::vector<glm::vec3> positions;
   std::vector<glm::vec3> normals;
   std::vector<glm::vec2> uv0;
-  std::vector<uint32_t> indices;  // triangle list; written as 16-bit when all fit
-  int material = -1;              // index into GltfScene::materials
+  // Triangle list. Written as 16-bit when every index is below 65535 (65535 is
+  // the 16-bit primitive-restart value, which glTF forbids), else 32-bit.
+  std::vector<uint32_t> indices;
+  int material = -1;  // index into GltfScene::materials
 };
 
 struct GltfScene {
@@ -50,7 +52,12 @@ struct GltfScene {
 };
 
 // Serialises the scene as GLB bytes (one mesh, one node, one scene, asset
-// generator "kiln"). Deterministic.
+// generator "kiln"). Deterministic: the same scene gives the same bytes.
+// Primitives without a triangle are left out; a scene with none still gives a
+// valid file (a node without a mesh). Normals are written normalised.
+// Throws std::runtime_error when the scene is inconsistent (attribute counts,
+// indices out of range, a non-multiple-of-3 index count, a dangling material
+// or image index, an empty image, non-finite positions).
 std::vector<uint8_t> build_glb(const GltfScene& scene);
 
 // build_glb, then an atomic write.

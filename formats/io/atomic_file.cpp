@@ -13,7 +13,9 @@ namespace kiln {
 
 namespace {
 
-std::string errno_text() { return std::strerror(errno); }
+std::string errno_text() {
+  return std::strerror(errno);
+}
 
 }  // namespace
 
@@ -55,8 +57,8 @@ void write_file_atomic(const std::filesystem::path& path, std::span<const uint8_
 }
 
 void write_file_atomic(const std::filesystem::path& path, const std::string& text) {
-  write_file_atomic(path, std::span<const uint8_t>(
-                              reinterpret_cast<const uint8_t*>(text.data()), text.size()));
+  write_file_atomic(
+      path, std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(text.data()), text.size()));
 }
 
 std::vector<uint8_t> read_file_bytes(const std::filesystem::path& path, uint64_t max_bytes) {

@@ -1,15 +1,30 @@
 // The `.kpack` container, version 1: constants shared by writer and reader.
 // The byte layout is specified in formats/pack/SPEC.md.
+//
+// This header, pack_reader.{h,cpp} and pack_chunks.{h,cpp} need only the C++
+// standard library, zstd and xxHash, so a runtime can embed them as they are.
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 
 namespace kiln {
 
 inline constexpr char kPackMagic[8] = {'K', 'I', 'L', 'N', 'P', 'A', 'C', 'K'};
 inline constexpr uint32_t kPackVersion = 1;
 inline constexpr uint32_t kPackAlignment = 64;  // payload alignment for zero-copy mapping
+// Size of a chunk's name field. Names are 1 to kMaxChunkName - 1 bytes, so the
+// field always holds a terminating NUL and can be used as a C string.
 inline constexpr uint32_t kMaxChunkName = 64;
+
+// Fixed sizes of the file header and of one table-of-contents entry.
+inline constexpr uint32_t kPackHeaderSize = 64;
+inline constexpr uint32_t kPackTocEntrySize = 128;
+
+// Largest decoded chunk a reader accepts (and a writer produces): a hostile
+// table of contents cannot make a reader allocate more than this per chunk.
+inline constexpr uint64_t kMaxDecodedChunkSize = uint64_t(1) << 32;
 
 enum class ChunkKind : uint32_t {
   Meta = 1,       // UTF-8 JSON: pack name, exports, materials, chunk roles
@@ -20,6 +35,34 @@ enum class ChunkKind : uint32_t {
 enum class Codec : uint32_t {
   None = 0,  // stored as is
   Zstd = 1,  // zstd frame
+};
+
+// Ids used inside GeoBuffer chunks (SPEC.md, "GeoBuffer chunk").
+enum class AttributeSemantic : uint32_t {
+  Position = 1,
+  Normal = 2,
+  Tangent = 3,
+  Uv0 = 4,
+  Uv1 = 5,
+  Color0 = 6,
+};
+
+enum class AttributeFormat : uint32_t { Float32x2 = 1, Float32x3 = 2, Float32x4 = 3 };
+
+enum class PrimitiveKind : uint32_t { Triangles = 1, Lines = 2, Points = 3 };
+
+// Pixel formats of Texture chunks (SPEC.md, "Texture chunk").
+enum class PixelFormat : uint32_t {
+  RGBA8_SRGB = 1,    // 8 bits per channel, colour channels sRGB-encoded, alpha linear
+  RGBA8_UNORM = 2,   // 8 bits per channel, linear
+  RGBA16_UNORM = 3,  // 16 bits per channel, little-endian, linear
+};
+
+// Every error found in a pack or in a chunk's bytes. Messages name the chunk
+// (index and name) when there is one, then the problem.
+class PackError : public std::runtime_error {
+ public:
+  explicit PackError(const std::string& what) : std::runtime_error(what) {}
 };
 
 }  // namespace kiln

@@ -1,0 +1,130 @@
+#include "formats/pack/pack_writer.h"
+
+#include <cstring>
+#include <memory>
+#include <set>
+#include <string_view>
+
+#include <zstd.h>
+#define XXH_INLINE_ALL
+#include <xxhash.h>
+
+#include "formats/io/atomic_file.h"
+#include "formats/pack/pack_bytes.h"
+
+namespace kiln {
+
+namespace {
+
+using namespace pack_bytes;
+
+std::string chunk_label(size_t i, const std::string& name) {
+  return "chunk " + std::to_string(i) + " '" + name + "'";
+}
+
+void check_input(size_t i, const PackChunkInput& c, std::set<std::string_view>& names) {
+  std::string label = chunk_label(i, c.name);
+  if (c.name.empty()) throw PackError("chunk " + std::to_string(i) + ": empty name");
+  if (c.name.size() >= kMaxChunkName)
+    throw PackError(label + ": name is " + std::to_string(c.name.size()) + " bytes, at most " +
+                    std::to_string(kMaxChunkName - 1) + " allowed");
+  if (c.name.find('\0') != std::string::npos) throw PackError(label + ": name contains a NUL");
+  if (!names.insert(c.name).second) throw PackError(label + ": duplicate name");
+  if (c.kind != ChunkKind::Meta && c.kind != ChunkKind::GeoBuffer && c.kind != ChunkKind::Texture)
+    throw PackError(label + ": unknown kind " + std::to_string(uint32_t(c.kind)));
+  if (c.codec != Codec::None && c.codec != Codec::Zstd)
+    throw PackError(label + ": unknown codec " + std::to_string(uint32_t(c.codec)));
+  if (c.data.size() > kMaxDecodedChunkSize)
+    throw PackError(label + ": " + std::to_string(c.data.size()) +
+                    " bytes, more than the limit of " + std::to_string(kMaxDecodedChunkSize));
+}
+
+struct CCtxDeleter {
+  void operator()(ZSTD_CCtx* c) const { ZSTD_freeCCtx(c); }
+};
+
+// Compresses `data` as one zstd frame. Single-threaded with explicit
+// parameters, so the frame depends only on the input and the library version.
+std::vector<uint8_t> compress(ZSTD_CCtx* cctx, const std::vector<uint8_t>& data,
+                              const std::string& label) {
+  ZSTD_CCtx_reset(cctx, ZSTD_reset_session_and_parameters);
+  ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, kPackZstdLevel);
+  ZSTD_CCtx_setParameter(cctx, ZSTD_c_nbWorkers, 0);
+  ZSTD_CCtx_setParameter(cctx, ZSTD_c_contentSizeFlag, 1);
+  ZSTD_CCtx_setParameter(cctx, ZSTD_c_checksumFlag, 0);  // the TOC holds an XXH3 checksum
+  std::vector<uint8_t> out(ZSTD_compressBound(data.size()));
+  size_t n = ZSTD_compress2(cctx, out.data(), out.size(), data.data(), data.size());
+  if (ZSTD_isError(n)) throw PackError(label + ": zstd: " + ZSTD_getErrorName(n));
+  out.resize(n);
+  return out;
+}
+
+}  // namespace
+
+std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks) {
+  std::set<std::string_view> names;
+  for (size_t i = 0; i < chunks.size(); ++i) check_input(i, chunks[i], names);
+  if (chunks.size() > UINT32_MAX) throw PackError("too many chunks");
+
+  // Stored bytes first, so that every offset is known before anything is laid out.
+  std::unique_ptr<ZSTD_CCtx, CCtxDeleter> cctx(ZSTD_createCCtx());
+  if (!cctx) throw PackError("zstd: cannot create a compression context");
+  std::vector<std::vector<uint8_t>> compressed(chunks.size());
+  std::vector<Codec> codecs(chunks.size(), Codec::None);
+  for (size_t i = 0; i < chunks.size(); ++i) {
+    const PackChunkInput& c = chunks[i];
+    if (c.codec != Codec::Zstd || c.data.empty()) continue;
+    std::vector<uint8_t> z = compress(cctx.get(), c.data, chunk_label(i, c.name));
+    // Stored as is unless compression saves at least one byte.
+    if (z.size() < c.data.size()) {
+      compressed[i] = std::move(z);
+      codecs[i] = Codec::Zstd;
+    }
+  }
+  auto stored = [&](size_t i) -> const std::vector<uint8_t>& {
+    return codecs[i] == Codec::Zstd ? compressed[i] : chunks[i].data;
+  };
+
+  const uint64_t toc_offset = kPackHeaderSize;
+  const uint64_t toc_size = uint64_t(chunks.size()) * kPackTocEntrySize;
+  std::vector<uint64_t> offsets(chunks.size());
+  uint64_t at = align_up(toc_offset + toc_size, kPackAlignment);
+  for (size_t i = 0; i < chunks.size(); ++i) {
+    offsets[i] = at;
+    at = align_up(at + stored(i).size(), kPackAlignment);
+  }
+  const uint64_t file_size = at;
+
+  std::vector<uint8_t> out(file_size, 0);  // zero padding everywhere by construction
+  uint8_t* toc = out.data() + toc_offset;
+  for (size_t i = 0; i < chunks.size(); ++i) {
+    const std::vector<uint8_t>& s = stored(i);
+    uint8_t* e = toc + i * kPackTocEntrySize;
+    std::memcpy(e, chunks[i].name.data(), chunks[i].name.size());
+    store_u32(e + 64, uint32_t(chunks[i].kind));
+    store_u32(e + 68, uint32_t(codecs[i]));
+    store_u64(e + 72, offsets[i]);
+    store_u64(e + 80, s.size());
+    store_u64(e + 88, chunks[i].data.size());
+    store_u64(e + 96, XXH3_64bits(s.data(), s.size()));
+    if (!s.empty()) std::memcpy(out.data() + offsets[i], s.data(), s.size());
+  }
+
+  uint8_t* h = out.data();
+  std::memcpy(h, kPackMagic, sizeof(kPackMagic));
+  store_u32(h + 8, kPackVersion);
+  store_u32(h + 12, 0);  // flags
+  store_u32(h + 16, uint32_t(chunks.size()));
+  store_u64(h + 24, toc_offset);
+  store_u64(h + 32, file_size);
+  store_u64(h + 40, XXH3_64bits(toc, toc_size));
+  store_u64(h + 56, XXH3_64bits(h, 56));
+  return out;
+}
+
+void write_pack(const std::filesystem::path& path, const std::vector<PackChunkInput>& chunks) {
+  std::vector<uint8_t> bytes = build_pack(chunks);
+  write_file_atomic(path, bytes);
+}
+
+}  // namespace kiln

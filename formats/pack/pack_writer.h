@@ -10,15 +10,20 @@
 
 namespace kiln {
 
+// zstd level of Codec::Zstd chunks. Fixed, so a pack's bytes depend only on
+// its chunks (and the zstd library version).
+inline constexpr int kPackZstdLevel = 19;
+
 struct PackChunkInput {
-  std::string name;  // unique within the pack, at most kMaxChunkName bytes
+  std::string name;  // unique within the pack, 1 to kMaxChunkName - 1 bytes, no NUL
   ChunkKind kind = ChunkKind::Meta;
-  Codec codec = Codec::Zstd;  // how to store it
-  std::vector<uint8_t> data;  // decoded bytes
+  Codec codec = Codec::Zstd;  // how to store it; Zstd falls back to None when not smaller
+  std::vector<uint8_t> data;  // decoded bytes, at most kMaxDecodedChunkSize
 };
 
 // Serialises the chunks, in the given order, into pack bytes. Deterministic:
-// the same chunks give the same bytes.
+// the same chunks give the same bytes. Throws PackError naming the chunk when
+// a name, kind, codec or size is invalid.
 std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks);
 
 // build_pack, then an atomic write (temporary file and rename).

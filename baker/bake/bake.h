@@ -1,0 +1,82 @@
+// The bake pipeline: project file -> checked graph -> evaluated exports ->
+// GeoBuffers -> pack, glTF previews and PNGs, all written atomically.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "baker/graph/graph.h"
+#include "formats/project/diagnostics.h"
+
+namespace kiln {
+
+struct BakeProgress {
+  size_t done = 0;
+  size_t total = 0;
+  std::string op_id;  // the op that just started or finished
+  std::string op_name;
+  double ms = 0.0;  // its run time (finished events only)
+  bool finished = false;
+};
+
+struct BakeOptions {
+  std::filesystem::path out_dir = "out";
+  int threads = 0;  // 0: all cores
+  // Called for every op start and finish (serialised).
+  std::function<void(const BakeProgress&)> on_progress;
+  // Output paths already written by earlier projects of the same run; a
+  // second project writing one of them is an error instead of an overwrite.
+  std::set<std::filesystem::path>* claimed_paths = nullptr;
+};
+
+struct OpReport {
+  std::string id;
+  std::string op;
+  std::string hash;
+  double ms = 0.0;
+  size_t output_bytes = 0;
+  size_t peak_bytes = 0;  // result memory live when the op finished
+};
+
+struct FileReport {
+  std::filesystem::path path;
+  uint64_t bytes = 0;
+};
+
+struct ExportReport {
+  std::string name;
+  std::vector<FileReport> files;
+};
+
+struct BakeReport {
+  std::string project;  // project name
+  std::filesystem::path file;
+  bool ok = false;
+  std::vector<OpReport> ops;  // ops that ran, in dependency order
+  std::vector<ExportReport> exports;
+  FileReport pack;
+  size_t peak_bytes = 0;
+  double ms = 0.0;
+};
+
+// Reads and checks a project without running anything. Returns whether it
+// had no errors; `graph` is filled when it did not.
+bool check_project(const std::filesystem::path& project, Diagnostics& diags,
+                   Graph* graph = nullptr);
+
+// Bakes one project into opts.out_dir: `<name>.kpack`, one `<export>.glb` per
+// mesh export and one `<export>.png` per texture export. Nothing is written
+// unless the whole bake succeeds.
+BakeReport bake_project(const std::filesystem::path& project, const BakeOptions& opts,
+                        Diagnostics& diags);
+
+// The `--report` document for a run of one or more projects.
+nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_ms);
+
+}  // namespace kiln

@@ -1,0 +1,206 @@
+#include "baker/graph/evaluator.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <mutex>
+
+#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
+
+#include "baker/ops/op_context.h"
+
+namespace kiln {
+
+namespace {
+
+struct Slot {
+  std::mutex mutex;
+  Value value;
+  bool has_value = false;
+  size_t bytes = 0;
+  int uses_left = 0;  // consumer links (and root references) not yet taken
+};
+
+class Run {
+ public:
+  Run(const Graph& g, const std::vector<size_t>& roots, const EvalOptions& o)
+      : g_(g), roots_(roots), opts_(o), slots_(g.nodes.size()) {}
+
+  EvalResult go() {
+    plan();
+    int threads = opts_.threads > 0 ? opts_.threads : tbb::this_task_arena::max_concurrency();
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      for (size_t n = 0; n < g_.nodes.size(); ++n)
+        if (needed_[n] && pending_[n].load() == 0) tasks_.run([this, n] { run_node(n); });
+      tasks_.wait();
+    });
+    return finish();
+  }
+
+ private:
+  const Graph& g_;
+  const std::vector<size_t>& roots_;
+  const EvalOptions& opts_;
+  std::vector<Slot> slots_;
+  std::vector<char> needed_;
+  std::vector<std::atomic<int>> pending_;       // inputs not yet produced
+  std::vector<std::vector<size_t>> consumers_;  // one entry per link
+  tbb::task_group tasks_;
+  std::atomic<bool> failed_{false};
+  std::mutex report_mutex_;
+  std::vector<OpRunStats> stats_;
+  std::vector<EvalError> errors_;
+  size_t live_bytes_ = 0;  // guarded by report_mutex_
+  size_t peak_bytes_ = 0;
+  size_t done_ = 0;
+  size_t total_ = 0;
+
+  void plan() {
+    size_t n_nodes = g_.nodes.size();
+    needed_.assign(n_nodes, 0);
+    for (size_t r : roots_) needed_[r] = 1;
+    // Nodes are in topological order, so one backward sweep finds all inputs.
+    for (size_t n = n_nodes; n-- > 0;)
+      if (needed_[n])
+        for (size_t in : g_.nodes[n].inputs) needed_[in] = 1;
+    pending_ = std::vector<std::atomic<int>>(n_nodes);
+    consumers_.assign(n_nodes, {});
+    for (size_t n = 0; n < n_nodes; ++n) {
+      if (!needed_[n]) continue;
+      ++total_;
+      pending_[n] = int(g_.nodes[n].inputs.size());
+      for (size_t in : g_.nodes[n].inputs) {
+        consumers_[in].push_back(n);
+        ++slots_[in].uses_left;
+      }
+    }
+    for (size_t r : roots_) ++slots_[r].uses_left;
+  }
+
+  // Hands one use of a producer's result to a consumer: the last use takes
+  // the evaluator's reference away, so the consumer then owns it alone.
+  Value acquire(size_t producer) {
+    Slot& s = slots_[producer];
+    std::lock_guard lock(s.mutex);
+    Value v = s.value;
+    if (--s.uses_left == 0) {
+      s.value = Value{};
+      s.has_value = false;
+    }
+    return v;
+  }
+
+  class Inputs : public InputSource {
+   public:
+    Inputs(const Graph& g, size_t node, std::vector<Value> values)
+        : g_(g), node_(node), values_(std::move(values)) {}
+    size_t count() const override { return values_.size(); }
+    const Value& peek(size_t i) const override { return values_.at(i); }
+    Value take(size_t i) override {
+      Value& v = values_.at(i);
+      // use_count 1: no other consumer, root or sibling input holds it.
+      bool sole = std::visit([](const auto& p) { return p.use_count() == 1; }, v);
+      return sole ? std::move(v) : clone_value(v);
+    }
+    Hash128 hash(size_t i) const override { return g_.nodes[g_.nodes[node_].inputs.at(i)].hash; }
+    const std::string& name(size_t i) const override { return g_.nodes[node_].input_names.at(i); }
+
+   private:
+    const Graph& g_;
+    size_t node_;
+    std::vector<Value> values_;
+  };
+
+  void run_node(size_t n) {
+    if (failed_) return;
+    const GraphNode& node = g_.nodes[n];
+    if (opts_.on_op_start) {
+      std::lock_guard lock(report_mutex_);
+      opts_.on_op_start(n);
+    }
+    std::vector<Value> in;
+    in.reserve(node.inputs.size());
+    for (size_t p : node.inputs) in.push_back(acquire(p));
+
+    auto t0 = std::chrono::steady_clock::now();
+    Value out;
+    bool ok = false;
+    try {
+      Inputs inputs(g_, n, std::move(in));
+      OpContext ctx(node.params, inputs, node.dir, node.id);
+      out = node.spec->run(ctx);
+      bool present = std::visit([](const auto& p) { return p != nullptr; }, out);
+      if (!present || value_type(out) != node.spec->output)
+        fail(n, "", "the op produced no result of its declared type (internal error)");
+      else
+        ok = true;
+    } catch (const OpError& e) {
+      fail(n, e.param(), e.what());
+    } catch (const std::bad_alloc&) {
+      fail(n, "", "out of memory");
+    } catch (const std::exception& e) {
+      fail(n, "", e.what());
+    }
+    double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (!ok) return;
+
+    size_t bytes = value_bytes(out);
+    {
+      Slot& s = slots_[n];
+      std::lock_guard lock(s.mutex);
+      s.value = std::move(out);
+      s.has_value = true;
+      s.bytes = bytes;
+    }
+    {
+      std::lock_guard lock(report_mutex_);
+      live_bytes_ += bytes;
+      peak_bytes_ = std::max(peak_bytes_, live_bytes_);
+      // Inputs whose last use this was are gone once `in` went out of scope.
+      for (size_t p : node.inputs) {
+        Slot& s = slots_[p];
+        std::lock_guard slock(s.mutex);
+        if (!s.has_value && s.bytes) {
+          live_bytes_ -= s.bytes;
+          s.bytes = 0;
+        }
+      }
+      OpRunStats st{n, ms, bytes, live_bytes_};
+      stats_.push_back(st);
+      ++done_;
+      if (opts_.on_op_done) opts_.on_op_done(st, done_, total_);
+    }
+    for (size_t c : consumers_[n])
+      if (--pending_[c] == 0) tasks_.run([this, c] { run_node(c); });
+  }
+
+  void fail(size_t n, std::string param, std::string message) {
+    failed_ = true;
+    std::lock_guard lock(report_mutex_);
+    errors_.push_back({n, std::move(param), std::move(message)});
+  }
+
+  EvalResult finish() {
+    EvalResult r;
+    r.ops_needed = total_;
+    r.peak_bytes = peak_bytes_;
+    std::sort(stats_.begin(), stats_.end(), [](auto& a, auto& b) { return a.node < b.node; });
+    std::sort(errors_.begin(), errors_.end(), [](auto& a, auto& b) { return a.node < b.node; });
+    r.stats = std::move(stats_);
+    r.errors = std::move(errors_);
+    if (r.errors.empty())
+      for (size_t root : roots_) r.roots.push_back(slots_[root].value);
+    return r;
+  }
+};
+
+}  // namespace
+
+EvalResult evaluate(const Graph& graph, const std::vector<size_t>& roots, const EvalOptions& opts) {
+  return Run(graph, roots, opts).go();
+}
+
+}  // namespace kiln

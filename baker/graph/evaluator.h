@@ -1,0 +1,52 @@
+// Runs the part of a graph that some roots need: ops in dependency order,
+// independent ops in parallel (TBB), each result freed once its last consumer
+// has run, inputs handed over for in-place modification when the consumer is
+// the only one left.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "baker/graph/graph.h"
+#include "baker/graph/value.h"
+
+namespace kiln {
+
+struct OpRunStats {
+  size_t node = 0;
+  double ms = 0.0;          // wall time of the op's run function
+  size_t output_bytes = 0;  // memory held by its result
+  size_t live_bytes = 0;    // memory held by all live results when it finished
+};
+
+struct EvalOptions {
+  int threads = 0;  // 0: all cores
+  // Called after each op, from the thread that ran it (serialised by the
+  // evaluator, so it may print). `done` counts finished ops of `total`.
+  std::function<void(const OpRunStats&, size_t done, size_t total)> on_op_done;
+  // Called before each op starts (serialised).
+  std::function<void(size_t node)> on_op_start;
+};
+
+struct EvalError {
+  size_t node = 0;
+  std::string param;  // offending parameter, or empty
+  std::string message;
+};
+
+struct EvalResult {
+  std::vector<Value> roots;       // one per requested root, empty on error
+  std::vector<OpRunStats> stats;  // ops that ran, in node order
+  std::vector<EvalError> errors;  // in node order
+  size_t peak_bytes = 0;          // most result memory live at once
+  size_t ops_needed = 0;
+};
+
+// Evaluates the nodes `roots` need and returns the roots' values in order.
+// A root listed twice gets the same value twice. Errors stop scheduling new
+// ops; ops already running finish.
+EvalResult evaluate(const Graph& graph, const std::vector<size_t>& roots, const EvalOptions& opts);
+
+}  // namespace kiln

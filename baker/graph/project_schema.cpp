@@ -1,0 +1,122 @@
+#include "baker/graph/project_schema.h"
+
+#include "baker/graph/graph.h"
+#include "formats/project/project_file.h"
+
+namespace kiln {
+
+using nlohmann::json;
+
+namespace {
+
+json number_schema(const ParamSpec& p, const char* type) {
+  json s{{"type", type}};
+  if (p.min) s["minimum"] = *p.min;
+  if (p.max) s["maximum"] = *p.max;
+  return s;
+}
+
+json param_schema(const ParamSpec& p) {
+  json s;
+  switch (p.type) {
+    case ParamType::Int:
+      s = number_schema(p, "integer");
+      break;
+    case ParamType::Float:
+      s = number_schema(p, "number");
+      break;
+    case ParamType::Bool:
+      s = {{"type", "boolean"}};
+      break;
+    case ParamType::String:
+      s = {{"type", "string"}};
+      break;
+    case ParamType::File:
+      s = {{"type", "string"}, {"minLength", 1}};
+      break;
+    case ParamType::Enum:
+      s = {{"enum", p.values}};
+      break;
+    case ParamType::Vec2:
+    case ParamType::Vec3: {
+      int n = p.type == ParamType::Vec2 ? 2 : 3;
+      s = {{"type", "array"},
+           {"items", number_schema(p, "number")},
+           {"minItems", n},
+           {"maxItems", n}};
+      break;
+    }
+    case ParamType::Color:
+      s = {{"oneOf",
+            {{{"type", "array"},
+              {"items", number_schema(p, "number")},
+              {"minItems", 3},
+              {"maxItems", 4}},
+             {{"type", "string"}, {"pattern", "^#([0-9a-fA-F]{6}|[0-9a-fA-F]{8})$"}}}}};
+      break;
+  }
+  s["description"] = p.doc;
+  s["default"] = p.default_value;
+  return s;
+}
+
+json op_schema(const OpSpec& spec) {
+  json params{{"type", "object"}, {"additionalProperties", false}, {"properties", json::object()}};
+  for (const ParamSpec& p : spec.params) params["properties"][p.name] = param_schema(p);
+  json id_list{{"type", "array"}, {"items", {{"type", "string"}}}};
+  json named{{"type", "object"}, {"additionalProperties", false}, {"properties", json::object()}};
+  for (const InputSpec& in : spec.inputs)
+    named["properties"][in.name] =
+        in.variadic ? json{{"oneOf", {{{"type", "string"}}, id_list}}} : json{{"type", "string"}};
+  json op{{"type", "object"},
+          {"description", spec.doc},
+          {"required", {"id", "op"}},
+          {"additionalProperties", false},
+          {"properties",
+           {{"id", {{"$ref", "#/$defs/op_id"}}},
+            {"op", {{"const", spec.name}}},
+            {"in", {{"oneOf", {id_list, named}}}},
+            {"params", params}}}};
+  return op;
+}
+
+}  // namespace
+
+json project_schema(const Registry& registry) {
+  json ops_any = json::array();
+  json op_names = json::array();
+  for (const OpSpec* s : registry.all()) {
+    ops_any.push_back(op_schema(*s));
+    op_names.push_back(s->name);
+  }
+  json name{{"type", "string"}, {"pattern", "^[A-Za-z0-9_.-]{1,128}$"}};
+  json exp{{"type", "object"},
+           {"required", {"name"}},
+           {"additionalProperties", false},
+           {"oneOf", {{{"required", {"mesh"}}}, {{"required", {"texture"}}}}},
+           {"properties",
+            {{"name", name},
+             {"mesh", {{"type", "string"}, {"description", "id of the mesh op to export"}}},
+             {"texture", {{"type", "string"}, {"description", "id of the texture op to export"}}},
+             {"materials",
+              {{"type", "array"},
+               {"items", {{"type", "string"}}},
+               {"description", "material op id per material slot"}}},
+             {"program", {{"enum", known_programs()}, {"default", "static"}}}}}};
+  return {{"$schema", "https://json-schema.org/draft/2020-12/schema"},
+          {"title", "kiln project file, format version 1"},
+          {"type", "object"},
+          {"required", {"kiln", "name"}},
+          {"additionalProperties", false},
+          {"$defs",
+           {{"op_id", {{"type", "string"}, {"pattern", "^[A-Za-z_][A-Za-z0-9_.-]{0,127}$"}}},
+            {"op_name", {{"enum", op_names}}}}},
+          {"properties",
+           {{"kiln", {{"const", kProjectFormatVersion}}},
+            {"name", name},
+            {"include", {{"type", "array"}, {"items", {{"type", "string"}, {"minLength", 1}}}}},
+            {"ops", {{"type", "array"}, {"items", {{"oneOf", ops_any}}}}},
+            {"exports", {{"type", "array"}, {"items", exp}}}}}};
+}
+
+}  // namespace kiln

@@ -1,0 +1,50 @@
+// Texture filters: texture.blur.
+#include <memory>
+
+#include "baker/ops/op_context.h"
+#include "baker/ops/registry.h"
+#include "baker/texture/blur.h"
+
+namespace kiln {
+namespace {
+
+BlurEdges blur_edges(const std::string& name) {
+  if (name == "wrap") return BlurEdges::wrap;
+  if (name == "clamp") return BlurEdges::clamp;
+  throw OpError("edges", "unknown edge mode '" + name + "'");
+}
+
+Value run_blur(OpContext& ctx) {
+  BlurParams p;
+  p.radius_x = ctx.param_float("radius_x");
+  p.radius_y = ctx.param_float("radius_y");
+  p.passes = ctx.param_int("passes");
+  p.edges = blur_edges(ctx.param_string("edges"));
+  std::shared_ptr<Texture> tex = ctx.take_as<Texture>(0);
+  blur_texture(*tex, p);
+  return tex;
+}
+
+OpSpec blur_spec() {
+  OpSpec s;
+  s.name = "texture.blur";
+  s.version = 1;
+  s.doc = "Blurs a texture with iterated box filters (3 passes approximate a Gaussian).";
+  s.inputs = {InputSpec{"in", ValueType::texture}};
+  s.output = ValueType::texture;
+  s.params = {
+      ParamSpec::Real("radius_x", 2.0, 0.0, 256.0, "Horizontal box radius in pixels (fractional)."),
+      ParamSpec::Real("radius_y", 2.0, 0.0, 256.0, "Vertical box radius in pixels (fractional)."),
+      ParamSpec::Integer("passes", 3, 1, 5,
+                         "Box filters per axis: 1 box, 2 triangle, 3 close to Gaussian."),
+      ParamSpec::Choice("edges", {"wrap", "clamp"}, "wrap",
+                        "Beyond the border: wrap keeps tiling textures tiling, clamp repeats it."),
+  };
+  s.run = run_blur;
+  return s;
+}
+
+const OpRegistration blur_reg{blur_spec()};
+
+}  // namespace
+}  // namespace kiln

@@ -1,0 +1,27 @@
+// Separable blur by iterated box filters.
+#pragma once
+
+#include "baker/texture/texture.h"
+
+namespace kiln {
+
+// What the filter sees beyond the texture's borders.
+enum class BlurEdges {
+  wrap,  // the opposite side: keeps tiling textures tiling
+  clamp  // the nearest border pixel
+};
+
+struct BlurParams {
+  float radius_x = 2.0f;  // pixels; a box covers 2 * radius + 1 pixels
+  float radius_y = 2.0f;
+  int passes = 3;  // box filters per axis: 1 box, 2 triangle, 3 close to Gaussian
+  BlurEdges edges = BlurEdges::wrap;
+};
+
+// Blurs every channel in place, horizontally then vertically. A fractional
+// radius gives the two outermost taps a partial weight. The cost per pixel does
+// not depend on the radius; each axis is rounded to 16 bits once, after all its
+// passes. Radius 0 leaves an axis untouched. Radii must be >= 0, passes >= 1.
+void blur_texture(Texture& tex, const BlurParams& p);
+
+}  // namespace kiln

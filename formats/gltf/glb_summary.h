@@ -1,0 +1,19 @@
+// A short description of a GLB file, for `kiln inspect`.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace kiln {
+
+// Parses binary glTF bytes and counts what they hold:
+//   {"meshes", "primitives", "vertices" (POSITION counts summed over
+//    primitives), "triangles" (of triangle-list primitives), "materials"
+//    (names, "" when unnamed), "images", "bytes" (file size), "generator"}.
+// Image payloads are not decoded. Throws std::runtime_error carrying
+// tinygltf's message when the bytes are not a valid GLB.
+nlohmann::json summarize_glb(const std::vector<uint8_t>& bytes);
+
+}  // namespace kiln

@@ -1,0 +1,103 @@
+#include "packer/pack_builder.h"
+
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "packer/pack_records.h"
+
+namespace kiln {
+
+using nlohmann::json;
+
+namespace {
+
+json vec_json(const glm::vec3& v) {
+  return {v.x, v.y, v.z};
+}
+json vec_json(const glm::vec4& v) {
+  return {v.x, v.y, v.z, v.w};
+}
+
+// Texture chunks, each stored once per (content, encoding).
+class TextureChunks {
+ public:
+  explicit TextureChunks(std::vector<PackChunkInput>& chunks) : chunks_(chunks) {}
+
+  // Returns the chunk name, or null json for an unused slot.
+  json add(const Texture* tex, const Hash128& hash, bool srgb) {
+    if (!tex) return nullptr;
+    std::string name = "tex/" + hash.hex().substr(0, 16) + (srgb ? "-srgb" : "-linear");
+    if (names_.emplace(name, chunks_.size()).second)
+      chunks_.push_back({name, ChunkKind::Texture, Codec::Zstd,
+                         encode_texture_rgba8(tex->rgba.data(), tex->width, tex->height, srgb)});
+    return name;
+  }
+  json add(const MaterialTexture& t, bool srgb) { return add(t.texture.get(), t.hash, srgb); }
+
+ private:
+  std::vector<PackChunkInput>& chunks_;
+  std::map<std::string, size_t> names_;
+};
+
+}  // namespace
+
+std::vector<PackChunkInput> assemble_pack(const std::string& project_name,
+                                          const std::vector<PackMeshExport>& meshes,
+                                          const std::vector<PackTextureExport>& textures) {
+  std::vector<PackChunkInput> chunks(1);  // "meta" first, filled in last
+  TextureChunks tex_chunks(chunks);
+  json materials = json::array();
+  std::map<const Material*, size_t> material_index;
+  auto material_of = [&](const Material* m) -> json {
+    if (!m) return nullptr;
+    auto [it, inserted] = material_index.try_emplace(m, materials.size());
+    if (inserted) {
+      materials.push_back({{"name", m->name},
+                           {"base_color_factor", vec_json(m->base_color_factor)},
+                           {"metallic_factor", m->metallic_factor},
+                           {"roughness_factor", m->roughness_factor},
+                           {"emissive_factor", vec_json(m->emissive_factor)},
+                           {"normal_scale", m->normal_scale},
+                           {"occlusion_strength", m->occlusion_strength},
+                           {"double_sided", m->double_sided},
+                           {"base_color", tex_chunks.add(m->base_color, true)},
+                           {"metallic_roughness", tex_chunks.add(m->metallic_roughness, false)},
+                           {"normal", tex_chunks.add(m->normal, false)},
+                           {"occlusion", tex_chunks.add(m->occlusion, false)},
+                           {"emissive", tex_chunks.add(m->emissive, true)}});
+    }
+    return it->second;
+  };
+
+  json exports = json::array();
+  for (const PackMeshExport& e : meshes) {
+    json geos = json::array();
+    for (size_t i = 0; i < e.geobuffers.size(); ++i) {
+      std::string name = "geo/" + e.name + "/" + std::to_string(i);
+      chunks.push_back(
+          {name, ChunkKind::GeoBuffer, Codec::Zstd, encode_geobuffer(e.geobuffers[i])});
+      geos.push_back(name);
+    }
+    json slots = json::array();
+    for (const Material* m : e.materials) slots.push_back(material_of(m));
+    exports.push_back({{"name", e.name},
+                       {"kind", "mesh"},
+                       {"program", e.program},
+                       {"geobuffers", geos},
+                       {"materials", slots}});
+  }
+  for (const PackTextureExport& t : textures)
+    exports.push_back({{"name", t.name},
+                       {"kind", "texture"},
+                       {"texture", tex_chunks.add(t.texture, t.hash, true)}});
+
+  json meta{
+      {"kiln_pack", 1}, {"name", project_name}, {"exports", exports}, {"materials", materials}};
+  std::string text = meta.dump();
+  chunks[0] = {"meta", ChunkKind::Meta, Codec::Zstd,
+               std::vector<uint8_t>(text.begin(), text.end())};
+  return chunks;
+}
+
+}  // namespace kiln

@@ -1,0 +1,41 @@
+// GeoBuffers and textures as pack chunk bytes, and back. The byte layouts
+// live in formats/pack/pack_chunks.h (kept free of glm for the reader); these
+// functions convert kiln's own types to and from them.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "formats/pack/pack_format.h"
+#include "packer/geobuffer.h"
+
+namespace kiln {
+
+// The bytes of a GeoBuffer chunk. Throws PackError (a std::runtime_error) when
+// the GeoBuffer is inconsistent: unknown semantic, sizes that do not match the
+// counts, an index out of range.
+std::vector<uint8_t> encode_geobuffer(const GeoBuffer& geo);
+
+// Parses GeoBuffer chunk bytes, validating every size against the span.
+// Throws PackError (a std::runtime_error) naming the problem.
+GeoBuffer decode_geobuffer(std::span<const uint8_t> bytes);
+
+// The bytes of a one-level RGBA8 Texture chunk from kiln's 16-bit RGBA
+// (w * h * 4 channels, rows top to bottom): each channel rounded to 8 bits,
+// its encoding kept. `srgb` selects RGBA8_SRGB (colour maps) or RGBA8_UNORM
+// (data maps). Throws PackError for sizes outside 1..kMaxTextureChunkSide.
+std::vector<uint8_t> encode_texture_rgba8(const uint16_t* rgba16, int w, int h, bool srgb);
+
+// A Texture chunk, owning its pixel bytes.
+struct DecodedTexture {
+  int width = 0;
+  int height = 0;
+  PixelFormat format = PixelFormat::RGBA8_SRGB;
+  std::vector<std::vector<uint8_t>> levels;  // level 0 first, tightly packed rows
+};
+
+// Parses Texture chunk bytes. Throws PackError (a std::runtime_error).
+DecodedTexture decode_texture(std::span<const uint8_t> bytes);
+
+}  // namespace kiln

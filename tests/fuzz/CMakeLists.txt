@@ -1,0 +1,4 @@
+# libFuzzer targets (clang only): ./build.sh fuzz
+add_executable(fuzz_project fuzz_project.cpp)
+target_link_libraries(fuzz_project PRIVATE kiln_core kiln_ops)
+target_link_options(fuzz_project PRIVATE -fsanitize=fuzzer)

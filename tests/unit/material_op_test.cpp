@@ -1,0 +1,147 @@
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "baker/ops/op_context.h"
+#include "baker/ops/registry.h"
+
+namespace {
+
+using kiln::Material;
+using kiln::Texture;
+
+// Named inputs in the order given; `take` copies, as for a shared result.
+class NamedInputs : public kiln::InputSource {
+ public:
+  void add(std::string name, std::shared_ptr<Texture> t, kiln::Hash128 h) {
+    names_.push_back(std::move(name));
+    values_.push_back(std::move(t));
+    hashes_.push_back(h);
+  }
+  size_t count() const override { return values_.size(); }
+  const kiln::Value& peek(size_t i) const override { return values_.at(i); }
+  kiln::Value take(size_t i) override { return kiln::clone_value(values_.at(i)); }
+  kiln::Hash128 hash(size_t i) const override { return hashes_.at(i); }
+  const std::string& name(size_t i) const override { return names_.at(i); }
+
+ private:
+  std::vector<std::string> names_;
+  std::vector<kiln::Value> values_;
+  std::vector<kiln::Hash128> hashes_;
+};
+
+const kiln::OpSpec& material_spec() {
+  const kiln::OpSpec* spec = kiln::Registry::global().find("material");
+  if (!spec) throw std::runtime_error("material op not registered");
+  return *spec;
+}
+
+std::shared_ptr<Material> run_material(NamedInputs& inputs, const nlohmann::json& overrides,
+                                       const std::string& id = "mat") {
+  const kiln::OpSpec& spec = material_spec();
+  nlohmann::json params = nlohmann::json::object();
+  for (const kiln::ParamSpec& p : spec.params) params[p.name] = p.default_value;
+  params.update(overrides);
+  kiln::OpContext ctx(params, inputs, ".", id);
+  return std::get<std::shared_ptr<Material>>(spec.run(ctx));
+}
+
+TEST(MaterialOp, SpecDeclaresOptionalTextureInputs) {
+  const kiln::OpSpec& spec = material_spec();
+  EXPECT_EQ(spec.version, 1);
+  EXPECT_EQ(spec.output, kiln::ValueType::material);
+  std::vector<std::string> names;
+  for (const kiln::InputSpec& in : spec.inputs) {
+    names.push_back(in.name);
+    EXPECT_TRUE(in.optional) << in.name;
+    EXPECT_FALSE(in.variadic) << in.name;
+    EXPECT_EQ(in.type, kiln::ValueType::texture) << in.name;
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"base_color", "metallic_roughness", "normal",
+                                             "occlusion", "emissive"}));
+  for (const kiln::ParamSpec& p : spec.params) {
+    EXPECT_FALSE(p.default_value.is_null()) << p.name;
+    EXPECT_FALSE(p.doc.empty()) << p.name;
+    if (p.type != kiln::ParamType::Bool) {
+      EXPECT_TRUE(p.min && p.max) << p.name;
+    }
+  }
+}
+
+TEST(MaterialOp, DefaultsAreGltfDefaultsWithNoTextures) {
+  NamedInputs none;
+  auto m = run_material(none, nlohmann::json::object(), "plain");
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->name, "plain");
+  EXPECT_EQ(m->base_color_factor, glm::vec4(1.0f));
+  EXPECT_EQ(m->metallic_factor, 0.0f);
+  EXPECT_EQ(m->roughness_factor, 1.0f);
+  EXPECT_EQ(m->emissive_factor, glm::vec3(0.0f));
+  EXPECT_EQ(m->normal_scale, 1.0f);
+  EXPECT_EQ(m->occlusion_strength, 1.0f);
+  EXPECT_FALSE(m->double_sided);
+  EXPECT_FALSE(m->base_color);
+  EXPECT_FALSE(m->metallic_roughness);
+  EXPECT_FALSE(m->normal);
+  EXPECT_FALSE(m->occlusion);
+  EXPECT_FALSE(m->emissive);
+}
+
+TEST(MaterialOp, BindsNamedTexturesAndFactors) {
+  auto albedo = std::make_shared<Texture>(4, 4);
+  auto normal = std::make_shared<Texture>(2, 2);
+  auto emissive = std::make_shared<Texture>(1, 1);
+  NamedInputs inputs;
+  inputs.add("base_color", albedo, {1, 11});
+  inputs.add("normal", normal, {2, 22});
+  inputs.add("emissive", emissive, {3, 33});
+  auto m = run_material(inputs,
+                        {{"base_color_factor", {0.5, 0.25, 1.0, 0.75}},
+                         {"metallic_factor", 0.8},
+                         {"roughness_factor", 0.3},
+                         {"emissive_factor", {1.0, 0.5, 0.0}},
+                         {"normal_scale", 2.5},
+                         {"occlusion_strength", 0.4},
+                         {"double_sided", true}},
+                        "hull_paint");
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->name, "hull_paint");
+  EXPECT_EQ(m->base_color_factor, glm::vec4(0.5f, 0.25f, 1.0f, 0.75f));
+  EXPECT_FLOAT_EQ(m->metallic_factor, 0.8f);
+  EXPECT_FLOAT_EQ(m->roughness_factor, 0.3f);
+  EXPECT_EQ(m->emissive_factor, glm::vec3(1.0f, 0.5f, 0.0f));
+  EXPECT_FLOAT_EQ(m->normal_scale, 2.5f);
+  EXPECT_FLOAT_EQ(m->occlusion_strength, 0.4f);
+  EXPECT_TRUE(m->double_sided);
+
+  // Shared, not copied, each with its producer's hash.
+  EXPECT_EQ(m->base_color.texture.get(), albedo.get());
+  EXPECT_EQ(m->base_color.hash, (kiln::Hash128{1, 11}));
+  EXPECT_EQ(m->normal.texture.get(), normal.get());
+  EXPECT_EQ(m->normal.hash, (kiln::Hash128{2, 22}));
+  EXPECT_EQ(m->emissive.texture.get(), emissive.get());
+  EXPECT_EQ(m->emissive.hash, (kiln::Hash128{3, 33}));
+  EXPECT_FALSE(m->metallic_roughness);
+  EXPECT_FALSE(m->occlusion);
+}
+
+TEST(MaterialOp, EverySlotCanBeBound) {
+  NamedInputs inputs;
+  std::vector<std::shared_ptr<Texture>> textures;
+  const char* slots[] = {"base_color", "metallic_roughness", "normal", "occlusion", "emissive"};
+  for (uint64_t i = 0; i < 5; ++i) {
+    textures.push_back(std::make_shared<Texture>(1, 1));
+    inputs.add(slots[i], textures.back(), {i, i + 100});
+  }
+  auto m = run_material(inputs, nlohmann::json::object());
+  const kiln::MaterialTexture* bound[] = {&m->base_color, &m->metallic_roughness, &m->normal,
+                                          &m->occlusion, &m->emissive};
+  for (uint64_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(bound[i]->texture.get(), textures[i].get()) << slots[i];
+    EXPECT_EQ(bound[i]->hash, (kiln::Hash128{i, i + 100})) << slots[i];
+  }
+}
+
+}  // namespace

@@ -1,0 +1,562 @@
+// The `.kpack` container: writer/reader round trips, determinism, rejection of
+// every class of corruption, zero-copy views, and the GeoBuffer and Texture
+// chunk records.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+#define XXH_INLINE_ALL
+#include <xxhash.h>
+
+#include "formats/pack/pack_chunks.h"
+#include "formats/pack/pack_reader.h"
+#include "formats/pack/pack_writer.h"
+#include "packer/pack_records.h"
+
+namespace kiln {
+namespace {
+
+using Bytes = std::vector<uint8_t>;
+
+Bytes text_bytes(const std::string& s) {
+  return Bytes(s.begin(), s.end());
+}
+
+Bytes random_bytes(size_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  Bytes b(n);
+  for (uint8_t& v : b) v = uint8_t(rng());
+  return b;
+}
+
+Bytes repetitive_bytes(size_t n) {
+  Bytes b(n);
+  for (size_t i = 0; i < n; ++i) b[i] = uint8_t((i / 7) % 13);
+  return b;
+}
+
+// Chunks 0..4: compressible JSON, incompressible noise, empty, a large
+// compressible block (several stream refills), a chunk asked to stay raw.
+std::vector<PackChunkInput> sample_chunks() {
+  std::string json = "{\"kiln_pack\":1,\"name\":\"demo\",\"exports\":[";
+  for (int i = 0; i < 40; ++i) json += "{\"name\":\"ball\",\"program\":\"static\"},";
+  json += "{}]}";
+  return {
+      {"meta", ChunkKind::Meta, Codec::Zstd, text_bytes(json)},
+      {"tex/noise", ChunkKind::Texture, Codec::Zstd, random_bytes(5000, 7)},
+      {"geo/empty/0", ChunkKind::GeoBuffer, Codec::Zstd, {}},
+      {"geo/big/0", ChunkKind::GeoBuffer, Codec::Zstd, repetitive_bytes(300000)},
+      {"geo/raw/0", ChunkKind::GeoBuffer, Codec::None, repetitive_bytes(1000)},
+  };
+}
+
+uint64_t u64_at(const Bytes& b, size_t at) {
+  uint64_t v = 0;
+  for (int i = 7; i >= 0; --i) v = v << 8 | b[at + i];
+  return v;
+}
+void put_u32(Bytes& b, size_t at, uint32_t v) {
+  for (int i = 0; i < 4; ++i) b[at + i] = uint8_t(v >> (8 * i));
+}
+void put_u64(Bytes& b, size_t at, uint64_t v) {
+  for (int i = 0; i < 8; ++i) b[at + i] = uint8_t(v >> (8 * i));
+}
+
+// Offset of TOC entry i (the writer puts the TOC right after the header).
+size_t entry(size_t i) {
+  return kPackHeaderSize + i * kPackTocEntrySize;
+}
+
+// Recomputes the TOC and header checksums after a deliberate edit, the way a
+// hostile writer would, so the reader's structural checks are what is tested.
+void reseal(Bytes& b) {
+  uint32_t count =
+      uint32_t(b[16]) | uint32_t(b[17]) << 8 | uint32_t(b[18]) << 16 | uint32_t(b[19]) << 24;
+  uint64_t toc = u64_at(b, 24);
+  uint64_t toc_size = uint64_t(count) * kPackTocEntrySize;
+  if (toc <= b.size() && toc_size <= b.size() - toc)  // else there is no TOC to seal
+    put_u64(b, 40, XXH3_64bits(b.data() + toc, size_t(toc_size)));
+  put_u64(b, 56, XXH3_64bits(b.data(), 56));
+}
+
+// Expects constructing a reader over `b` to throw a PackError containing `what`.
+void expect_rejected(const Bytes& b, const std::string& what) {
+  try {
+    PackReader r{std::span<const uint8_t>(b)};
+    FAIL() << "accepted; expected an error containing '" << what << "'";
+  } catch (const PackError& e) {
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const PackError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(PackFormat, RoundTrip) {
+  std::vector<PackChunkInput> chunks = sample_chunks();
+  Bytes pack = build_pack(chunks);
+  ASSERT_EQ(pack.size() % kPackAlignment, 0u);
+  EXPECT_EQ(std::memcmp(pack.data(), "KILNPACK", 8), 0);
+
+  PackReader r{std::span<const uint8_t>(pack)};
+  ASSERT_EQ(r.chunk_count(), chunks.size());
+  for (size_t i = 0; i < chunks.size(); ++i) {
+    const ChunkInfo& c = r.chunk(i);
+    EXPECT_EQ(c.name, chunks[i].name);
+    EXPECT_EQ(c.kind, chunks[i].kind);
+    EXPECT_EQ(c.decoded_size, chunks[i].data.size());
+    EXPECT_EQ(c.offset % kPackAlignment, 0u);
+    EXPECT_NO_THROW(r.verify(i));
+    EXPECT_EQ(r.decode(i), chunks[i].data) << c.name;
+    EXPECT_EQ(r.find(c.name), i);
+  }
+  EXPECT_EQ(r.chunk(0).codec, Codec::Zstd);  // JSON compresses
+  EXPECT_LT(r.chunk(0).stored_size, r.chunk(0).decoded_size);
+  EXPECT_EQ(r.chunk(1).codec, Codec::None);  // noise does not
+  EXPECT_EQ(r.chunk(2).codec, Codec::None);  // empty
+  EXPECT_EQ(r.chunk(2).stored_size, 0u);
+  EXPECT_EQ(r.chunk(3).codec, Codec::Zstd);
+  EXPECT_EQ(r.chunk(4).codec, Codec::None);  // asked for
+  EXPECT_FALSE(r.find("nope").has_value());
+  EXPECT_THROW(r.chunk(5), PackError);
+}
+
+TEST(PackFormat, EmptyPack) {
+  Bytes pack = build_pack({});
+  EXPECT_EQ(pack.size(), kPackHeaderSize);
+  PackReader r{std::span<const uint8_t>(pack)};
+  EXPECT_EQ(r.chunk_count(), 0u);
+}
+
+TEST(PackFormat, PaddingIsZero) {
+  Bytes pack = build_pack(sample_chunks());
+  PackReader r{std::span<const uint8_t>(pack)};
+  std::vector<bool> used(pack.size(), false);
+  for (size_t i = 0; i < kPackHeaderSize + r.chunk_count() * kPackTocEntrySize; ++i) used[i] = true;
+  for (size_t i = 0; i < r.chunk_count(); ++i)
+    for (uint64_t k = 0; k < r.chunk(i).stored_size; ++k) used[r.chunk(i).offset + k] = true;
+  for (size_t i = 0; i < pack.size(); ++i)
+    if (!used[i]) {
+      ASSERT_EQ(pack[i], 0) << "byte " << i;
+    }
+}
+
+TEST(PackFormat, Deterministic) {
+  Bytes a = build_pack(sample_chunks());
+  Bytes b = build_pack(sample_chunks());
+  EXPECT_EQ(a, b);
+}
+
+TEST(PackFormat, WriterRejectsBadInput) {
+  auto build = [](std::vector<PackChunkInput> c) { return [c] { build_pack(c); }; };
+  EXPECT_NE(error_of(build({{"a", ChunkKind::Meta, Codec::Zstd, {}},
+                            {"a", ChunkKind::Meta, Codec::Zstd, {}}}))
+                .find("chunk 1 'a': duplicate name"),
+            std::string::npos);
+  EXPECT_NE(error_of(build({{"", ChunkKind::Meta, Codec::Zstd, {}}})).find("empty name"),
+            std::string::npos);
+  EXPECT_NE(error_of(build({{std::string(64, 'x'), ChunkKind::Meta, Codec::Zstd, {}}}))
+                .find("at most 63"),
+            std::string::npos);
+  EXPECT_NO_THROW(build_pack({{std::string(63, 'x'), ChunkKind::Meta, Codec::Zstd, {}}}));
+  EXPECT_NE(error_of(build({{"k", ChunkKind(9), Codec::Zstd, {}}})).find("unknown kind"),
+            std::string::npos);
+}
+
+TEST(PackFormat, OpenMapsAndViewIsZeroCopy) {
+  std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("kiln_pack_test_" + std::to_string(::getpid()));
+  std::filesystem::path path = dir / "sample.kpack";
+  std::vector<PackChunkInput> chunks = sample_chunks();
+  write_pack(path, chunks);
+  {
+    PackReader r = PackReader::open(path);
+    std::span<const uint8_t> all = r.bytes();
+    ASSERT_EQ(all.size(), std::filesystem::file_size(path));
+    std::span<const uint8_t> v = r.view(4);
+    EXPECT_EQ(v.data(), all.data() + r.chunk(4).offset);  // a pointer into the mapping
+    EXPECT_EQ(Bytes(v.begin(), v.end()), chunks[4].data);
+    EXPECT_EQ(r.view(2).size(), 0u);
+    EXPECT_EQ(r.decode(3), chunks[3].data);
+    std::string why = error_of([&] { r.view(0); });
+    EXPECT_NE(why.find("chunk 0 'meta': view() needs an uncompressed chunk"), std::string::npos)
+        << why;
+    EXPECT_EQ(why.rfind(path.string(), 0), 0u) << "messages start with the path: " << why;
+
+    PackReader moved = std::move(r);  // the mapping moves with the reader
+    EXPECT_EQ(moved.view(4).data(), v.data());
+  }
+  std::string why = error_of([&] { PackReader::open(dir / "missing.kpack"); });
+  EXPECT_NE(why.find("cannot open"), std::string::npos) << why;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(PackFormat, ViewOfCallerBytesIsZeroCopy) {
+  Bytes pack = build_pack(sample_chunks());
+  PackReader r{std::span<const uint8_t>(pack)};
+  EXPECT_EQ(r.view(1).data(), pack.data() + r.chunk(1).offset);
+}
+
+TEST(PackFormat, StreamRefillsInPieces) {
+  std::vector<PackChunkInput> chunks = sample_chunks();
+  Bytes pack = build_pack(chunks);
+  PackReader r{std::span<const uint8_t>(pack)};
+  ChunkStream s = r.stream(3);
+  Bytes got;
+  int refills = 0;
+  while (s.refill()) {
+    ++refills;
+    got.insert(got.end(), s.cursor, s.end);
+    s.cursor = s.end;
+  }
+  EXPECT_TRUE(s.error().empty()) << s.error();
+  EXPECT_GT(refills, 1);
+  EXPECT_EQ(got, chunks[3].data);
+  EXPECT_FALSE(s.refill());  // stays at the end
+}
+
+TEST(PackFormat, RejectsBadMagic) {
+  Bytes pack = build_pack(sample_chunks());
+  pack[0] = 'X';
+  expect_rejected(pack, "bad magic");
+}
+
+TEST(PackFormat, RejectsBadVersion) {
+  Bytes pack = build_pack(sample_chunks());
+  put_u32(pack, 8, 2);
+  expect_rejected(pack, "unsupported version 2");
+}
+
+TEST(PackFormat, RejectsHeaderDamage) {
+  Bytes pack = build_pack(sample_chunks());
+  Bytes a = pack;
+  a[12] ^= 1;  // flags, not resealed
+  expect_rejected(a, "header checksum mismatch");
+  reseal(a);
+  expect_rejected(a, "unknown header flags");
+  Bytes b = pack;
+  b[entry(0) + 70] ^= 1;  // inside the TOC, not resealed
+  expect_rejected(b, "table of contents checksum mismatch");
+  Bytes c = pack;
+  put_u64(c, 24, pack.size());  // TOC offset at the end: no room for its entries
+  reseal(c);
+  expect_rejected(c, "runs past the end of the file");
+}
+
+TEST(PackFormat, RejectsTruncatedFiles) {
+  Bytes pack = build_pack(sample_chunks());
+  for (size_t len : {size_t(0), size_t(1), size_t(8), size_t(63), size_t(64), size_t(100),
+                     entry(5) - 1, pack.size() / 2, pack.size() - 1}) {
+    Bytes cut(pack.begin(), pack.begin() + len);
+    expect_rejected(cut, "truncated");
+  }
+  Bytes longer = pack;
+  longer.push_back(0);
+  expect_rejected(longer, "trailing bytes");
+}
+
+TEST(PackFormat, RejectsTocEntryOutOfBounds) {
+  Bytes pack = build_pack(sample_chunks());
+  Bytes a = pack;
+  put_u64(a, entry(1) + 80, pack.size());  // stored size
+  put_u64(a, entry(1) + 88, pack.size());  // decoded size, to stay consistent for Codec::None
+  reseal(a);
+  expect_rejected(a, "chunk 1 'tex/noise': stored bytes");
+  Bytes b = pack;
+  put_u64(b, entry(4) + 72, uint64_t(1) << 63);  // offset far outside (and overflow bait)
+  reseal(b);
+  expect_rejected(b, "chunk 4 'geo/raw/0': stored bytes");
+  Bytes c = pack;
+  put_u64(c, entry(4) + 80, ~uint64_t(0));
+  reseal(c);
+  expect_rejected(c, "run past the end of the file");
+  Bytes d = pack;
+  put_u64(d, entry(0) + 72, 0);  // over the header
+  reseal(d);
+  expect_rejected(d, "inside the header or the table of contents");
+}
+
+TEST(PackFormat, RejectsOverlappingChunks) {
+  Bytes pack = build_pack(sample_chunks());
+  put_u64(pack, entry(4) + 72, u64_at(pack, entry(3) + 72));
+  reseal(pack);
+  expect_rejected(pack, "chunk 4 'geo/raw/0': stored bytes overlap chunk 3 'geo/big/0'");
+}
+
+TEST(PackFormat, RejectsMisalignedAndUnknownFields) {
+  Bytes pack = build_pack(sample_chunks());
+  Bytes a = pack;
+  put_u64(a, entry(1) + 72, u64_at(pack, entry(1) + 72) + 8);
+  reseal(a);
+  expect_rejected(a, "chunk 1 'tex/noise': offset");
+  Bytes b = pack;
+  put_u32(b, entry(2) + 64, 7);
+  reseal(b);
+  expect_rejected(b, "chunk 2 'geo/empty/0': unknown kind 7");
+  Bytes c = pack;
+  put_u32(c, entry(2) + 68, 5);
+  reseal(c);
+  expect_rejected(c, "unknown codec 5");
+  Bytes d = pack;
+  std::memset(d.data() + entry(0), 'n', kMaxChunkName);
+  reseal(d);
+  expect_rejected(d, "chunk 0: name is not NUL-terminated");
+  Bytes e = pack;
+  put_u64(e, entry(3) + 88, kMaxDecodedChunkSize + 1);
+  reseal(e);
+  expect_rejected(e, "exceeds the limit");
+  Bytes f = pack;
+  f[entry(1) + 120] = 1;
+  reseal(f);
+  expect_rejected(f, "reserved bytes are not zero");
+}
+
+TEST(PackFormat, RejectsDuplicateNames) {
+  Bytes pack = build_pack(sample_chunks());
+  std::memset(pack.data() + entry(4), 0, kMaxChunkName);
+  std::memcpy(pack.data() + entry(4), "geo/big/0", 9);
+  reseal(pack);
+  expect_rejected(pack, "chunk 4 'geo/big/0': duplicate name (also chunk 3)");
+}
+
+TEST(PackFormat, FlippedPayloadByteIsAChecksumErrorNamingTheChunk) {
+  for (size_t i : {size_t(0), size_t(1), size_t(3)}) {
+    Bytes pack = build_pack(sample_chunks());
+    PackReader clean{std::span<const uint8_t>(pack)};
+    pack[clean.chunk(i).offset + clean.chunk(i).stored_size / 2] ^= 0x10;
+    PackReader r{std::span<const uint8_t>(pack)};  // the TOC is fine: opening succeeds
+    std::string want =
+        "chunk " + std::to_string(i) + " '" + r.chunk(i).name + "': checksum mismatch";
+    EXPECT_EQ(error_of([&] { r.verify(i); }), want);
+    EXPECT_EQ(error_of([&] { r.decode(i); }), want);
+  }
+}
+
+// Rewrites chunk i's TOC entry and the checksum of its stored bytes, as a
+// hostile writer would.
+void rewrite_entry(Bytes& pack, size_t i, uint64_t stored_size, uint64_t decoded_size) {
+  put_u64(pack, entry(i) + 80, stored_size);
+  put_u64(pack, entry(i) + 88, decoded_size);
+  put_u64(pack, entry(i) + 96, XXH3_64bits(pack.data() + u64_at(pack, entry(i) + 72), stored_size));
+  reseal(pack);
+}
+
+TEST(PackFormat, DecodedSizeMismatch) {
+  Bytes pack = build_pack(sample_chunks());
+  const uint64_t stored = u64_at(pack, entry(3) + 80);
+  const uint64_t decoded = u64_at(pack, entry(3) + 88);
+  Bytes more = pack;
+  rewrite_entry(more, 3, stored, decoded + 1);
+  PackReader a{std::span<const uint8_t>(more)};
+  EXPECT_NE(error_of([&] { a.decode(3); }).find("chunk 3 'geo/big/0': decodes to 300000 bytes"),
+            std::string::npos)
+      << error_of([&] { a.decode(3); });
+  Bytes fewer = pack;
+  rewrite_entry(fewer, 3, stored, decoded - 1);
+  PackReader b{std::span<const uint8_t>(fewer)};
+  EXPECT_NE(error_of([&] { b.decode(3); }).find("decodes to more than"), std::string::npos);
+  Bytes cut = pack;
+  rewrite_entry(cut, 3, stored - 3, decoded);
+  PackReader c{std::span<const uint8_t>(cut)};
+  EXPECT_NE(error_of([&] { c.decode(3); }).find("chunk 3 'geo/big/0': "), std::string::npos);
+  Bytes raw = pack;
+  rewrite_entry(raw, 4, u64_at(pack, entry(4) + 80), 999);
+  expect_rejected(raw, "chunk 4 'geo/raw/0': stored size 1000 differs from decoded size 999");
+}
+
+// Every truncation and every single-bit flip in the header and TOC, plus a
+// sample across the payloads: each either opens and decodes or throws
+// PackError. Nothing else (no crash, no other exception).
+TEST(PackFormat, HostileBytesNeverEscapeAsAnythingButPackError) {
+  Bytes pack = build_pack(sample_chunks());
+  auto exercise = [](const Bytes& b) {
+    try {
+      PackReader r{std::span<const uint8_t>(b)};
+      for (size_t i = 0; i < r.chunk_count(); ++i) {
+        try {
+          r.decode(i);
+        } catch (const PackError&) {
+        }
+      }
+    } catch (const PackError&) {
+    }
+  };
+  for (size_t len = 0; len <= pack.size(); len += (len < 1024 ? 1 : 97))
+    exercise(Bytes(pack.begin(), pack.begin() + len));
+  for (size_t at = 0; at < entry(5); ++at) {
+    Bytes b = pack;
+    b[at] ^= uint8_t(1u << (at % 8));
+    reseal(b);  // so the flip reaches the structural checks
+    exercise(b);
+  }
+  for (size_t at = entry(5); at < pack.size(); at += 131) {
+    Bytes b = pack;
+    b[at] ^= 0xff;
+    exercise(b);
+  }
+}
+
+// ------------------------------------------------------------------ records
+
+GeoBuffer sample_geobuffer() {
+  GeoBuffer g;
+  g.program = "static";
+  g.material = 3;
+  g.layout.attributes = {{"position", VertexFormat::Float32x3, 0},
+                         {"uv0", VertexFormat::Float32x2, 12}};
+  g.layout.stride = 20;
+  g.vertex_count = 4;
+  g.vertices = random_bytes(4 * 20, 3);
+  g.index_size = 2;
+  g.index_count = 6;
+  g.indices = {0, 0, 1, 0, 2, 0, 2, 0, 3, 0, 0, 0};
+  g.bounds_min = glm::vec3(-1.0f, -2.0f, -3.0f);
+  g.bounds_max = glm::vec3(1.0f, 2.5f, 3.0f);
+  return g;
+}
+
+void expect_same(const GeoBuffer& a, const GeoBuffer& b) {
+  EXPECT_EQ(a.program, b.program);
+  EXPECT_EQ(a.material, b.material);
+  EXPECT_EQ(a.primitive, b.primitive);
+  ASSERT_EQ(a.layout.attributes.size(), b.layout.attributes.size());
+  for (size_t i = 0; i < a.layout.attributes.size(); ++i) {
+    EXPECT_EQ(a.layout.attributes[i].semantic, b.layout.attributes[i].semantic);
+    EXPECT_EQ(a.layout.attributes[i].format, b.layout.attributes[i].format);
+    EXPECT_EQ(a.layout.attributes[i].offset, b.layout.attributes[i].offset);
+  }
+  EXPECT_EQ(a.layout.stride, b.layout.stride);
+  EXPECT_EQ(a.vertex_count, b.vertex_count);
+  EXPECT_EQ(a.vertices, b.vertices);
+  EXPECT_EQ(a.index_size, b.index_size);
+  EXPECT_EQ(a.index_count, b.index_count);
+  EXPECT_EQ(a.indices, b.indices);
+  EXPECT_EQ(a.bounds_min, b.bounds_min);
+  EXPECT_EQ(a.bounds_max, b.bounds_max);
+}
+
+TEST(PackRecords, GeoBufferRoundTrip) {
+  GeoBuffer g = sample_geobuffer();
+  Bytes bytes = encode_geobuffer(g);
+  expect_same(decode_geobuffer(bytes), g);
+
+  GeoBuffer wide = g;  // 32-bit indices
+  wide.index_size = 4;
+  wide.indices.clear();
+  for (uint32_t v : {0u, 1u, 2u, 2u, 3u, 0u})
+    for (int k = 0; k < 4; ++k) wide.indices.push_back(uint8_t(v >> (8 * k)));
+  expect_same(decode_geobuffer(encode_geobuffer(wide)), wide);
+}
+
+TEST(PackRecords, GeoBufferSectionsAreAlignedAndViewable) {
+  GeoBuffer g = sample_geobuffer();
+  Bytes pack = build_pack({{"geo/x/0", ChunkKind::GeoBuffer, Codec::None, encode_geobuffer(g)}});
+  PackReader r{std::span<const uint8_t>(pack)};
+  GeoBufferChunk c = parse_geobuffer_chunk(r.view(0));
+  // Spans point into the pack itself, on 64-byte boundaries of the file.
+  EXPECT_GE(c.vertices.data(), pack.data());
+  EXPECT_LE(c.indices.data() + c.indices.size(), pack.data() + pack.size());
+  EXPECT_EQ((c.vertices.data() - pack.data()) % 64, 0);
+  EXPECT_EQ((c.indices.data() - pack.data()) % 64, 0);
+  EXPECT_EQ(c.bounds_max[1], 2.5f);
+  EXPECT_EQ(c.attributes[1].semantic, AttributeSemantic::Uv0);
+}
+
+TEST(PackRecords, GeoBufferRejectsBadBytes) {
+  Bytes bytes = encode_geobuffer(sample_geobuffer());
+  for (size_t len = 0; len < bytes.size(); ++len)
+    EXPECT_THROW(decode_geobuffer(std::span<const uint8_t>(bytes.data(), len)), PackError) << len;
+  Bytes longer = bytes;
+  longer.push_back(0);
+  EXPECT_THROW(decode_geobuffer(longer), PackError);
+  Bytes bad_index = bytes;
+  bad_index[bad_index.size() - 2] = 4;  // the last index names vertex 4 of 4
+  EXPECT_NE(error_of([&] { decode_geobuffer(bad_index); }).find("not below the vertex count"),
+            std::string::npos);
+  Bytes big_count = bytes;
+  put_u32(big_count, 48, 0xffffffffu);  // vertex count
+  EXPECT_THROW(decode_geobuffer(big_count), PackError);
+  Bytes bad_semantic = bytes;
+  put_u32(bad_semantic, 96, 99);
+  EXPECT_NE(error_of([&] { decode_geobuffer(bad_semantic); }).find("unknown semantic 99"),
+            std::string::npos);
+  Bytes outside_stride = bytes;
+  put_u32(outside_stride, 96 + 16 + 8, 16);  // uv0 at 16 + 8 bytes > stride 20
+  EXPECT_THROW(decode_geobuffer(outside_stride), PackError);
+
+  GeoBuffer g = sample_geobuffer();
+  g.layout.attributes[0].semantic = "wobble";
+  EXPECT_THROW(encode_geobuffer(g), PackError);
+  g = sample_geobuffer();
+  g.vertices.pop_back();
+  EXPECT_THROW(encode_geobuffer(g), PackError);
+  g = sample_geobuffer();
+  g.index_count = 5;
+  g.indices.resize(10);
+  EXPECT_NE(error_of([&] { encode_geobuffer(g); }).find("not a multiple of 3"), std::string::npos);
+}
+
+TEST(PackRecords, TextureRoundTrip) {
+  const int w = 3, h = 2;
+  std::vector<uint16_t> rgba(w * h * 4);
+  for (size_t i = 0; i < rgba.size(); ++i) rgba[i] = uint16_t(257 * (i * 11));
+  rgba[0] = 65535;
+  rgba[1] = 0;
+  rgba[2] = 128;  // rounds to 0
+  rgba[3] = 129;  // rounds to 1
+  Bytes bytes = encode_texture_rgba8(rgba.data(), w, h, true);
+  DecodedTexture t = decode_texture(bytes);
+  EXPECT_EQ(t.width, w);
+  EXPECT_EQ(t.height, h);
+  EXPECT_EQ(t.format, PixelFormat::RGBA8_SRGB);
+  ASSERT_EQ(t.levels.size(), 1u);
+  ASSERT_EQ(t.levels[0].size(), size_t(w * h * 4));
+  EXPECT_EQ(t.levels[0][0], 255);
+  EXPECT_EQ(t.levels[0][1], 0);
+  EXPECT_EQ(t.levels[0][2], 0);
+  EXPECT_EQ(t.levels[0][3], 1);
+  for (size_t i = 4; i < rgba.size(); ++i) EXPECT_EQ(t.levels[0][i], uint8_t(i * 11)) << i;
+  EXPECT_EQ(decode_texture(encode_texture_rgba8(rgba.data(), w, h, false)).format,
+            PixelFormat::RGBA8_UNORM);
+  EXPECT_THROW(encode_texture_rgba8(rgba.data(), 0, h, true), PackError);
+}
+
+TEST(PackRecords, TextureMipLevelsAndRejects) {
+  Bytes l0 = random_bytes(4 * 2 * 8, 1), l1 = random_bytes(2 * 1 * 8, 2), l2 = random_bytes(8, 3);
+  TextureChunk t{4, 2, PixelFormat::RGBA16_UNORM, {l0, l1, l2}};
+  Bytes bytes = encode_texture_chunk(t);
+  TextureChunk back = parse_texture_chunk(bytes);
+  ASSERT_EQ(back.levels.size(), 3u);
+  EXPECT_EQ(Bytes(back.levels[2].begin(), back.levels[2].end()), l2);
+  for (auto& level : back.levels) EXPECT_EQ((level.data() - bytes.data()) % 64, 0);
+  for (size_t len = 0; len < bytes.size(); ++len)
+    EXPECT_THROW(parse_texture_chunk(std::span<const uint8_t>(bytes.data(), len)), PackError);
+  Bytes too_many = bytes;
+  put_u32(too_many, 12, 4);  // 4x2 has 3 levels at most
+  EXPECT_THROW(parse_texture_chunk(too_many), PackError);
+  Bytes wrong_size = bytes;
+  put_u64(wrong_size, 16, 1);
+  EXPECT_THROW(parse_texture_chunk(wrong_size), PackError);
+  Bytes huge = bytes;
+  put_u32(huge, 0, 0x7fffffff);
+  EXPECT_THROW(parse_texture_chunk(huge), PackError);
+  t.levels.pop_back();
+  t.levels[1] = l2;
+  EXPECT_THROW(encode_texture_chunk(t), PackError);
+}
+
+}  // namespace
+}  // namespace kiln

@@ -1,0 +1,226 @@
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include "baker/ops/op_context.h"
+#include "baker/ops/registry.h"
+#include "baker/texture/blur.h"
+
+namespace {
+
+using kiln::BlurEdges;
+using kiln::BlurParams;
+using kiln::Texture;
+
+// One bound texture; `take` moves it out, as the evaluator does for a last consumer.
+class OneInput : public kiln::InputSource {
+ public:
+  OneInput(std::string name, kiln::Value v) : name_(std::move(name)), value_(std::move(v)) {}
+  size_t count() const override { return 1; }
+  const kiln::Value& peek(size_t) const override { return value_; }
+  kiln::Value take(size_t) override { return std::move(value_); }
+  kiln::Hash128 hash(size_t) const override { return {1, 2}; }
+  const std::string& name(size_t) const override { return name_; }
+
+ private:
+  std::string name_;
+  kiln::Value value_;
+};
+
+nlohmann::json defaults(const kiln::OpSpec& spec) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const kiln::ParamSpec& p : spec.params) j[p.name] = p.default_value;
+  return j;
+}
+
+Texture random_texture(int w, int h, uint32_t seed) {
+  Texture t(w, h);
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> dist(0, 65535);
+  for (uint16_t& v : t.rgba) v = uint16_t(dist(rng));
+  return t;
+}
+
+Texture blurred(Texture t, float rx, float ry, int passes, BlurEdges edges) {
+  kiln::blur_texture(t, BlurParams{rx, ry, passes, edges});
+  return t;
+}
+
+std::vector<double> channel_means(const Texture& t) {
+  std::vector<double> mean(4, 0.0);
+  for (size_t i = 0; i < t.rgba.size(); ++i) mean[i % 4] += t.rgba[i];
+  for (double& m : mean) m /= double(t.width) * t.height;
+  return mean;
+}
+
+// Straightforward convolution with the same kernel (full taps plus fractional
+// outer taps), rounding once per axis like the running-sum implementation.
+void reference_axis(Texture& t, float radius, int passes, BlurEdges edges, bool vertical) {
+  if (radius <= 0.0f) return;
+  const int n = int(std::floor(radius));
+  const double frac = radius - n, weight = 2.0 * n + 1.0 + 2.0 * frac;
+  const int len = vertical ? t.height : t.width, lines = vertical ? t.width : t.height;
+  auto idx = [&](int i) {
+    if (edges == BlurEdges::clamp) return std::clamp(i, 0, len - 1);
+    return ((i % len) + len) % len;
+  };
+  for (int line = 0; line < lines; ++line)
+    for (int k = 0; k < 4; ++k) {
+      auto px = [&](int i) -> uint16_t& {
+        return vertical ? t.pixel(line, i)[k] : t.pixel(i, line)[k];
+      };
+      std::vector<double> v(len);
+      for (int i = 0; i < len; ++i) v[i] = px(i);
+      for (int p = 0; p < passes; ++p) {
+        std::vector<double> out(len);
+        for (int i = 0; i < len; ++i) {
+          double s = frac * (v[idx(i - n - 1)] + v[idx(i + n + 1)]);
+          for (int d = -n; d <= n; ++d) s += v[idx(i + d)];
+          out[i] = s / weight;
+        }
+        v = out;
+      }
+      for (int i = 0; i < len; ++i) px(i) = uint16_t(std::clamp(v[i], 0.0, 65535.0) + 0.5);
+    }
+}
+
+Texture reference_blur(Texture t, float rx, float ry, int passes, BlurEdges edges) {
+  reference_axis(t, rx, passes, edges, false);
+  reference_axis(t, ry, passes, edges, true);
+  return t;
+}
+
+int max_abs_difference(const Texture& a, const Texture& b) {
+  int d = 0;
+  for (size_t i = 0; i < a.rgba.size(); ++i) d = std::max(d, std::abs(int(a.rgba[i]) - b.rgba[i]));
+  return d;
+}
+
+TEST(Blur, ConstantImageStaysExactlyConstant) {
+  Texture t(37, 23);
+  for (size_t i = 0; i < t.rgba.size(); ++i) t.rgba[i] = uint16_t(12345 + 10000 * (i % 4));
+  for (float r : {0.3f, 1.0f, 2.5f, 7.75f, 40.0f})
+    for (int passes = 1; passes <= 5; ++passes)
+      for (BlurEdges e : {BlurEdges::wrap, BlurEdges::clamp})
+        EXPECT_EQ(blurred(t, r, r * 0.5f, passes, e).rgba, t.rgba) << r << " " << passes;
+}
+
+TEST(Blur, ExtremeConstantsStayExact) {
+  for (uint16_t c : {uint16_t(0), uint16_t(1), uint16_t(65534), uint16_t(65535)}) {
+    Texture t(19, 11);
+    std::fill(t.rgba.begin(), t.rgba.end(), c);
+    EXPECT_EQ(blurred(t, 3.3f, 5.9f, 5, BlurEdges::clamp).rgba, t.rgba) << c;
+  }
+}
+
+TEST(Blur, KeepsTheMeanWithWrappedEdges) {
+  const Texture t = random_texture(64, 48, 7);
+  const std::vector<double> before = channel_means(t);
+  for (float r : {0.5f, 2.0f, 3.7f, 20.0f}) {
+    const std::vector<double> after = channel_means(blurred(t, r, r + 1.0f, 3, BlurEdges::wrap));
+    for (int k = 0; k < 4; ++k) EXPECT_NEAR(after[k], before[k], 0.5) << r;
+  }
+}
+
+TEST(Blur, RadiusZeroIsIdentity) {
+  const Texture t = random_texture(33, 17, 3);
+  EXPECT_EQ(blurred(t, 0.0f, 0.0f, 3, BlurEdges::wrap).rgba, t.rgba);
+  // One axis at zero leaves that axis alone: every column of a vertical-only
+  // blur of a horizontal ramp stays as it was.
+  Texture ramp(16, 9);
+  for (int y = 0; y < 9; ++y)
+    for (int x = 0; x < 16; ++x)
+      for (int k = 0; k < 4; ++k) ramp.pixel(x, y)[k] = uint16_t(1000 * x);
+  EXPECT_EQ(blurred(ramp, 0.0f, 4.0f, 3, BlurEdges::clamp).rgba, ramp.rgba);
+}
+
+TEST(Blur, MatchesDirectConvolution) {
+  const Texture t = random_texture(29, 21, 11);
+  for (BlurEdges e : {BlurEdges::wrap, BlurEdges::clamp})
+    for (int passes : {1, 2, 3})
+      for (float r : {0.25f, 1.0f, 2.6f, 9.0f}) {
+        const Texture fast = blurred(t, r, r * 0.7f, passes, e);
+        const Texture slow = reference_blur(t, r, r * 0.7f, passes, e);
+        EXPECT_LE(max_abs_difference(fast, slow), 1) << r << " passes " << passes;
+      }
+}
+
+TEST(Blur, RadiusLargerThanTheTexture) {
+  const Texture t = random_texture(5, 3, 5);
+  for (BlurEdges e : {BlurEdges::wrap, BlurEdges::clamp}) {
+    const Texture fast = blurred(t, 12.5f, 30.0f, 2, e);
+    EXPECT_LE(max_abs_difference(fast, reference_blur(t, 12.5f, 30.0f, 2, e)), 1);
+  }
+}
+
+TEST(Blur, FractionalRadiusWeighsTheOuterTaps) {
+  Texture t(9, 1);
+  t.pixel(4, 0)[0] = 40000;
+  const Texture b = blurred(t, 1.5f, 0.0f, 1, BlurEdges::clamp);
+  // Box of 3 full taps and two half taps: weights 1/4 and 1/8.
+  const uint16_t want[9] = {0, 0, 5000, 10000, 10000, 10000, 5000, 0, 0};
+  for (int x = 0; x < 9; ++x) EXPECT_EQ(b.pixel(x, 0)[0], want[x]) << x;
+}
+
+TEST(Blur, WrapAndClampDifferOnlyNearEdges) {
+  // Dark left half, bright right half: wrapping pulls bright into the left edge.
+  Texture t(40, 8);
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 40; ++x)
+      for (int k = 0; k < 4; ++k) t.pixel(x, y)[k] = x < 20 ? 0 : 60000;
+  const Texture w = blurred(t, 3.0f, 3.0f, 3, BlurEdges::wrap);
+  const Texture c = blurred(t, 3.0f, 3.0f, 3, BlurEdges::clamp);
+  EXPECT_GT(w.pixel(0, 4)[0], 10000);
+  EXPECT_EQ(c.pixel(0, 4)[0], 0);
+  EXPECT_LT(w.pixel(39, 4)[0], 50000);
+  EXPECT_EQ(c.pixel(39, 4)[0], 60000);
+  // Farther than the kernel's reach (3 passes x 3 px) from the wrap seam, the
+  // edge rule does not matter.
+  for (int x = 10; x < 30; ++x) EXPECT_EQ(w.pixel(x, 4)[0], c.pixel(x, 4)[0]) << x;
+}
+
+TEST(Blur, IndependentOfThreadCount) {
+  const Texture t = random_texture(131, 97, 23);  // not multiples of the block sizes
+  const Texture parallel = blurred(t, 5.5f, 3.25f, 3, BlurEdges::wrap);
+  Texture serial;
+  tbb::task_arena(1).execute([&] { serial = blurred(t, 5.5f, 3.25f, 3, BlurEdges::wrap); });
+  EXPECT_EQ(parallel.rgba, serial.rgba);
+}
+
+TEST(BlurOp, SpecHasDefaultsRangesAndDocs) {
+  const kiln::OpSpec* spec = kiln::Registry::global().find("texture.blur");
+  ASSERT_NE(spec, nullptr);
+  EXPECT_EQ(spec->version, 1);
+  ASSERT_EQ(spec->inputs.size(), 1u);
+  EXPECT_EQ(spec->inputs[0].name, "in");
+  EXPECT_EQ(spec->inputs[0].type, kiln::ValueType::texture);
+  for (const kiln::ParamSpec& p : spec->params) {
+    EXPECT_FALSE(p.default_value.is_null()) << p.name;
+    EXPECT_FALSE(p.doc.empty()) << p.name;
+    EXPECT_TRUE((p.min && p.max) || !p.values.empty()) << p.name;
+  }
+}
+
+TEST(BlurOp, BlursInPlaceThroughTheRegistry) {
+  const kiln::OpSpec* spec = kiln::Registry::global().find("texture.blur");
+  ASSERT_NE(spec, nullptr);
+  const Texture original = random_texture(24, 16, 9);
+  auto input = std::make_shared<Texture>(original);
+  const Texture* address = input.get();
+  nlohmann::json params = defaults(*spec);
+  params["radius_x"] = 1.5;
+  params["edges"] = "clamp";
+  OneInput inputs("in", input);
+  input.reset();
+  kiln::OpContext ctx(params, inputs, ".", "blur");
+  auto out = std::get<std::shared_ptr<Texture>>(spec->run(ctx));
+  EXPECT_EQ(out.get(), address);
+  EXPECT_EQ(out->rgba, blurred(original, 1.5f, 2.0f, 3, BlurEdges::clamp).rgba);
+}
+
+}  // namespace
