@@ -13,19 +13,6 @@ foreach(src ${KILN_UNIT_TEST_SOURCES})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
 
-# End-to-end tests run the real `kiln` binary.
-file(GLOB KILN_E2E_TEST_SOURCES CONFIGURE_DEPENDS e2e/*_test.cpp)
-if(KILN_E2E_TEST_SOURCES)
-add_executable(kiln_e2e_tests ${KILN_E2E_TEST_SOURCES})
-target_link_libraries(kiln_e2e_tests PRIVATE kiln_engine GTest::gtest GTest::gtest_main)
-target_include_directories(kiln_e2e_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-add_dependencies(kiln_e2e_tests kiln)
-target_compile_definitions(kiln_e2e_tests PRIVATE
-  KILN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KILN_BINARY="$<TARGET_FILE:kiln>"
-  KILN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-gtest_discover_tests(kiln_e2e_tests DISCOVERY_TIMEOUT 120)
-endif()
-
 # Benchmarks are built, not run by ctest: `build/tests/kiln_bench`.
 file(GLOB KILN_BENCH_SOURCES CONFIGURE_DEPENDS bench/*_bench.cpp)
 if(KILN_BENCH_SOURCES)
@@ -36,7 +23,7 @@ endif()
 # glTF validation: write_sample_glb writes sample scenes through the GLB writer
 # and the Khronos glTF validator (tests/tools/validate-gltf.mjs) must report no
 # error on them. Needs node at configure time and `npm ci --prefix tests/tools`
-# before running; without the npm package the test is reported as skipped.
+# before running (./build.sh test does both).
 add_executable(write_sample_glb tools/write_sample_glb.cpp)
 target_link_libraries(write_sample_glb PRIVATE kiln_gltf kiln_image)
 find_program(KILN_NODE_EXECUTABLE node)
@@ -48,9 +35,25 @@ if(KILN_NODE_EXECUTABLE)
   add_test(NAME gltf_validator_sample
     COMMAND ${KILN_NODE_EXECUTABLE} ${KILN_VALIDATE_GLTF}
       ${KILN_GLTF_SAMPLES}/cube.glb ${KILN_GLTF_SAMPLES}/mixed.glb ${KILN_GLTF_SAMPLES}/empty.glb)
-  # validate-gltf.mjs exits 3 when the validator package is not installed.
-  set_tests_properties(gltf_validator_sample PROPERTIES
-    FIXTURES_REQUIRED gltf_samples SKIP_RETURN_CODE 3 TIMEOUT 120)
+  # Fails (exit 3, with the command to run) when the validator package is not
+  # installed: a preview nobody validated is not a passing test.
+  set_tests_properties(gltf_validator_sample PROPERTIES FIXTURES_REQUIRED gltf_samples TIMEOUT 120)
 else()
-  message(STATUS "node not found: the glTF validator test (gltf_validator_sample) is disabled")
+  message(FATAL_ERROR "kiln tests need Node.js for the Khronos glTF validator: apt-get install nodejs npm "
+    "(or configure with -DKILN_BUILD_TESTS=OFF)")
 endif()
+
+# End-to-end tests run the real `kiln` binary.
+file(GLOB KILN_E2E_TEST_SOURCES CONFIGURE_DEPENDS e2e/*_test.cpp)
+if(KILN_E2E_TEST_SOURCES)
+add_executable(kiln_e2e_tests ${KILN_E2E_TEST_SOURCES})
+target_link_libraries(kiln_e2e_tests PRIVATE kiln_engine GTest::gtest GTest::gtest_main)
+target_include_directories(kiln_e2e_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_dependencies(kiln_e2e_tests kiln)
+target_compile_definitions(kiln_e2e_tests PRIVATE
+  KILN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KILN_BINARY="$<TARGET_FILE:kiln>"
+  KILN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  KILN_NODE="${KILN_NODE_EXECUTABLE}" KILN_VALIDATE_GLTF="${KILN_VALIDATE_GLTF}")
+gtest_discover_tests(kiln_e2e_tests DISCOVERY_TIMEOUT 120)
+endif()
+

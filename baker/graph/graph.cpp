@@ -134,8 +134,14 @@ json canonical_param(const ParamSpec& p, const json& v, std::string& error) {
                                "or \"#rrggbb\""
                              : nullptr;
       std::string expected =
-          what ? what : fmt::format("an array of {} numbers from {}", n, range_text(p));
+          what ? what
+               : fmt::format("an array of {} numbers (or one for all) from {}", n, range_text(p));
       json arr = v;
+      // One number stands for all components of a vector ("scale": 2).
+      if (p.type != ParamType::Color && v.is_number()) {
+        arr = json::array();
+        for (size_t k = 0; k < n; ++k) arr.push_back(v);
+      }
       if (p.type == ParamType::Color && v.is_string()) {
         if (!parse_hex_color(v.get<std::string>(), arr)) {
           error = "expected " + expected + ", found " + describe(v);

@@ -16,8 +16,9 @@ BlurEdges blur_edges(const std::string& name) {
 
 Value run_blur(OpContext& ctx) {
   BlurParams p;
-  p.radius_x = ctx.param_float("radius_x");
-  p.radius_y = ctx.param_float("radius_y");
+  glm::vec2 radius = ctx.param_vec2("radius");
+  p.radius_x = radius.x;
+  p.radius_y = radius.y;
   p.passes = ctx.param_int("passes");
   p.edges = blur_edges(ctx.param_string("edges"));
   std::shared_ptr<Texture> tex = ctx.take_as<Texture>(0);
@@ -33,8 +34,8 @@ OpSpec blur_spec() {
   s.inputs = {InputSpec{"in", ValueType::texture}};
   s.output = ValueType::texture;
   s.params = {
-      ParamSpec::Real("radius_x", 2.0, 0.0, 256.0, "Horizontal box radius in pixels (fractional)."),
-      ParamSpec::Real("radius_y", 2.0, 0.0, 256.0, "Vertical box radius in pixels (fractional)."),
+      ParamSpec::Vector2("radius", {2.0f, 2.0f}, 0.0, 256.0,
+                         "Box radius in pixels, [x, y] or one number for both (fractional)."),
       ParamSpec::Integer("passes", 3, 1, 5,
                          "Box filters per axis: 1 box, 2 triangle, 3 close to Gaussian."),
       ParamSpec::Choice("edges", {"wrap", "clamp"}, "wrap",

@@ -313,5 +313,35 @@ TEST(ProjectErrors, BadIdAndNameAreRejected) {
   EXPECT_EQ(c->diags.all()[1].pointer, "/ops/0/id");
 }
 
+TEST(ProjectParams, OneNumberStandsForEveryComponentOfAVector) {
+  auto c = check(kHead +
+                 "\"ops\": [{\"id\": \"n\", \"op\": \"texture.perlin\"},\n"
+                 "{\"id\": \"b\", \"op\": \"texture.blur\", \"in\": [\"n\"], \"params\": {\"radius\": 2.5}}],\n"
+                 "\"exports\": [{\"name\": \"b\", \"texture\": \"b\"}]}");
+  ASSERT_FALSE(c->diags.has_errors());
+  EXPECT_EQ(c->graph.nodes[1].params["radius"], (nlohmann::json{2.5, 2.5}));
+  auto bad = check(kHead + "\"ops\": [{\"id\": \"b\", \"op\": \"texture.blur\", \"in\": [\"b\"], \"params\": {\"radius\": [1, 2, 3]}}]}");
+  EXPECT_EQ(first_error(*bad).pointer, "/ops/0/params/radius");
+}
+
+TEST(ProjectParams, TheIssueExampleProjectIsValid) {
+  auto c = check(R"({
+  "kiln": 1,
+  "name": "demo",
+  "ops": [
+    {"id": "noise", "op": "texture.perlin", "params": {"octaves": 5, "seed": 7}},
+    {"id": "soft",  "op": "texture.blur", "in": ["noise"], "params": {"radius": 2.5}},
+    {"id": "ball",  "op": "mesh.sphere"},
+    {"id": "stone", "op": "material", "in": {"base_color": "soft"}}
+  ],
+  "exports": [
+    {"name": "ball", "mesh": "ball", "materials": ["stone"], "program": "static"},
+    {"name": "noise_tex", "texture": "noise"}
+  ]
+})");
+  for (const Diagnostic& d : c->diags.all()) ADD_FAILURE() << d.format();
+  EXPECT_EQ(c->graph.nodes.size(), 4u);
+}
+
 }  // namespace
 }  // namespace kiln

@@ -213,7 +213,7 @@ TEST(BlurOp, BlursInPlaceThroughTheRegistry) {
   auto input = std::make_shared<Texture>(original);
   const Texture* address = input.get();
   nlohmann::json params = defaults(*spec);
-  params["radius_x"] = 1.5;
+  params["radius"] = {1.5, 2.0};
   params["edges"] = "clamp";
   OneInput inputs("in", input);
   input.reset();

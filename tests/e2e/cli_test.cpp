@@ -1,0 +1,359 @@
+// End-to-end: the real `kiln` binary on real projects, as a user runs it.
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support/temp_dir.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct RunResult {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// Runs a command line, capturing stdout and stderr separately.
+RunResult run_command(const std::string& cmd) {
+  static kiln::test::TempDir capture;
+  static int n = 0;
+  fs::path out = capture.path() / ("out" + std::to_string(n));
+  fs::path err = capture.path() / ("err" + std::to_string(n++));
+  int status = std::system((cmd + " >" + quote(out) + " 2>" + quote(err) + " </dev/null").c_str());
+  RunResult r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+RunResult kiln(const std::vector<std::string>& args) {
+  std::string cmd = quote(KILN_BINARY);
+  for (const auto& a : args) {
+    cmd += ' ';
+    cmd += quote(a);
+  }
+  return run_command(cmd);
+}
+
+std::vector<fs::path> asset_projects() {
+  std::vector<fs::path> out;
+  for (const auto& e : fs::recursive_directory_iterator(fs::path(KILN_SOURCE_DIR) / "assets"))
+    if (e.is_regular_file() && e.path().string().ends_with(".kiln.json")) out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::vector<fs::path> files_in(const fs::path& dir) {
+  std::vector<fs::path> out;
+  for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+const fs::path kDemo = fs::path(KILN_SOURCE_DIR) / "assets/demo/demo.kiln.json";
+
+TEST(Cli, BakesEveryProjectUnderAssetsIntoValidFiles) {
+  auto projects = asset_projects();
+  ASSERT_GE(projects.size(), 2u);
+  for (const fs::path& p : projects) {
+    kiln::test::TempDir out;
+    RunResult r = kiln({"bake", p.string(), "-o", out.path().string(), "--report",
+                        (out.path() / "report.json").string()});
+    ASSERT_EQ(r.code, 0) << p << "\n" << r.err;
+    json report = json::parse(slurp(out.path() / "report.json"));
+    std::string name = report["projects"][0]["name"];
+    EXPECT_TRUE(fs::exists(out.path() / (name + ".kpack"))) << p;
+    RunResult inspect = kiln({"inspect", (out.path() / (name + ".kpack")).string(), "--json"});
+    ASSERT_EQ(inspect.code, 0) << inspect.err;
+    std::vector<std::string> glbs;
+    for (const json& e : report["exports"])
+      for (const json& f : e["files"]) {
+        std::string path = f["path"];
+        EXPECT_TRUE(fs::exists(path)) << path;
+        EXPECT_EQ(fs::file_size(path), f["bytes"].get<uint64_t>());
+        if (path.ends_with(".glb")) glbs.push_back(path);
+      }
+    if (glbs.empty()) continue;
+    std::string cmd = quote(KILN_NODE) + " " + quote(KILN_VALIDATE_GLTF);
+    for (const auto& g : glbs) {
+      cmd += ' ';
+      cmd += quote(g);
+    }
+    RunResult v = run_command(cmd);
+    EXPECT_EQ(v.code, 0) << "glTF validator on " << p << ":\n" << v.out << v.err;
+  }
+}
+
+TEST(Cli, DemoBakeWritesPackPreviewsAndPngs) {
+  kiln::test::TempDir out;
+  RunResult r = kiln({"bake", kDemo.string(), "-o", out.path().string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<std::string> names;
+  for (const fs::path& f : files_in(out.path())) names.push_back(f.filename().string());
+  EXPECT_EQ(names, (std::vector<std::string>{"ball.glb", "demo.kpack", "plinth.glb", "stone_albedo.png"}));
+  EXPECT_TRUE(r.out.empty()) << "bake prints nothing on stdout: " << r.out;
+  EXPECT_NE(r.err.find("kiln: baked demo"), std::string::npos) << r.err;
+  // Off a terminal: no progress animation.
+  EXPECT_EQ(r.err.find('\r'), std::string::npos);
+}
+
+TEST(Cli, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
+  kiln::test::TempDir a, b, c;
+  ASSERT_EQ(kiln({"bake", kDemo.string(), "-o", a.path().string(), "-j", "1"}).code, 0);
+  ASSERT_EQ(kiln({"bake", kDemo.string(), "-o", b.path().string(), "-j", "2"}).code, 0);
+  ASSERT_EQ(kiln({"bake", kDemo.string(), "-o", c.path().string(), "-j", "2"}).code, 0);
+  auto fa = files_in(a.path());
+  ASSERT_EQ(fa.size(), 4u);
+  for (const fs::path& f : fa) {
+    std::string bytes = slurp(f);
+    EXPECT_EQ(bytes, slurp(b.path() / f.filename())) << f.filename() << " differs between -j 1 and -j 2";
+    EXPECT_EQ(bytes, slurp(c.path() / f.filename())) << f.filename() << " differs between runs";
+  }
+}
+
+TEST(Cli, VerboseListsEveryOpOnItsOwnLine) {
+  kiln::test::TempDir out;
+  RunResult r = kiln({"bake", kDemo.string(), "-o", out.path().string(), "--verbose"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* id : {"ball", "plinth", "stone_noise", "stone_soft", "lava"})
+    EXPECT_NE(r.err.find(std::string("] ") + id + " ("), std::string::npos) << id << "\n" << r.err;
+  RunResult q = kiln({"bake", kDemo.string(), "-o", out.path().string(), "--quiet"});
+  ASSERT_EQ(q.code, 0);
+  EXPECT_EQ(q.err, "");
+}
+
+TEST(Cli, ReportHasOpsExportsAndMemory) {
+  kiln::test::TempDir out;
+  fs::path rep = out.path() / "r.json";
+  ASSERT_EQ(kiln({"bake", kDemo.string(), "-o", out.path().string(), "--report", rep.string()}).code, 0);
+  json j = json::parse(slurp(rep));
+  ASSERT_TRUE(j["ops"].is_array());
+  EXPECT_EQ(j["ops"].size(), 9u);
+  for (const json& op : j["ops"]) {
+    for (const char* k : {"id", "op", "hash", "ms", "peak_bytes"}) EXPECT_TRUE(op.contains(k)) << k;
+    EXPECT_EQ(op["hash"].get<std::string>().size(), 32u);
+  }
+  EXPECT_EQ(j["exports"].size(), 3u);
+  EXPECT_GT(j["peak_bytes"].get<uint64_t>(), 256u * 256u * 8u);
+  EXPECT_TRUE(j["ms"].is_number());
+}
+
+TEST(Cli, FailedBakeExitsOneAndLeavesExistingFilesAlone) {
+  kiln::test::TempDir dir;
+  fs::path proj = dir.write("bad.kiln.json",
+                            "{\"kiln\": 1, \"name\": \"demo\",\n"
+                            " \"ops\": [{\"id\": \"n\", \"op\": \"texture.perlin\", \"params\": {\"octaves\": 40}}],\n"
+                            " \"exports\": [{\"name\": \"n\", \"texture\": \"n\"}]}");
+  fs::path out = dir.path() / "out";
+  fs::create_directories(out);
+  std::ofstream(out / "demo.kpack") << "previous pack";
+  RunResult r = kiln({"bake", proj.string(), "-o", out.string()});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find(proj.string() + ":2:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("error: op 'n': /ops/0/params/octaves"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(out / "demo.kpack"), "previous pack");
+  EXPECT_FALSE(fs::exists(out / "n.png"));
+  EXPECT_EQ(files_in(out).size(), 1u) << "no temporary files left behind";
+}
+
+TEST(Cli, RuntimeOpErrorNamesTheParameter) {
+  kiln::test::TempDir dir;
+  fs::path proj = dir.write("p.kiln.json",
+                            "{\"kiln\": 1, \"name\": \"p\",\n"
+                            " \"ops\": [{\"id\": \"c\", \"op\": \"mesh.cube\"},\n"
+                            "  {\"id\": \"t\", \"op\": \"mesh.transform\", \"in\": [\"c\"], \"params\": {\"scale\": [0, 1, 1]}}],\n"
+                            " \"exports\": [{\"name\": \"t\", \"mesh\": \"t\"}]}");
+  RunResult r = kiln({"bake", proj.string(), "-o", (dir.path() / "out").string()});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find(proj.string() + ":3:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("op 't': /ops/1/params/scale: mesh.transform failed"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "out" / "p.kpack"));
+}
+
+TEST(Cli, CheckListsEveryErrorAndExitsOne) {
+  kiln::test::TempDir dir;
+  fs::path proj = dir.write("p.kiln.json",
+                            "{\"kiln\": 1, \"name\": \"p\",\n"
+                            " \"ops\": [{\"id\": \"n\", \"op\": \"texture.perlni\"},\n"
+                            "  {\"id\": \"b\", \"op\": \"texture.blur\", \"in\": [\"nn\"]}],\n"
+                            " \"exports\": [{\"name\": \"b\", \"texture\": \"b\"}]}");
+  RunResult r = kiln({"check", proj.string()});
+  EXPECT_EQ(r.code, 1);
+  std::regex line_re(R"(^.+p\.kiln\.json:\d+:\d+: error: )");
+  int errors = 0;
+  std::istringstream lines(r.err);
+  for (std::string line; std::getline(lines, line);)
+    if (std::regex_search(line, line_re)) ++errors;
+  EXPECT_EQ(errors, 2) << r.err;
+  EXPECT_NE(r.err.find("did you mean 'texture.perlin'?"), std::string::npos);
+  EXPECT_NE(r.err.find("did you mean 'n'?"), std::string::npos);
+  EXPECT_EQ(kiln({"check", kDemo.string()}).code, 0);
+}
+
+TEST(Cli, MissingProjectIsAnErrorNotACrash) {
+  RunResult r = kiln({"bake", "/nonexistent/x.kiln.json", "-o", "/tmp/kiln-never-written"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("/nonexistent/x.kiln.json:1:1: error: no such file"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists("/tmp/kiln-never-written"));
+}
+
+TEST(Cli, UsageErrorsExitTwo) {
+  EXPECT_EQ(kiln({}).code, 2);
+  EXPECT_EQ(kiln({"bake"}).code, 2);
+  EXPECT_EQ(kiln({"bake", kDemo.string(), "--no-such-flag"}).code, 2);
+  EXPECT_EQ(kiln({"bake", kDemo.string(), "-j", "0"}).code, 2);
+  EXPECT_EQ(kiln({"frobnicate"}).code, 2);
+  RunResult v = kiln({"--version"});
+  EXPECT_EQ(v.code, 0);
+  EXPECT_EQ(v.out.rfind("kiln ", 0), 0u) << v.out;
+  for (const char* cmd : {"bake", "check", "ops", "schema", "inspect"}) {
+    RunResult h = kiln({cmd, "--help"});
+    EXPECT_EQ(h.code, 0) << cmd;
+    EXPECT_NE(h.out.find("Usage"), std::string::npos) << cmd;
+  }
+}
+
+TEST(Cli, OpsJsonDescribesEveryOp) {
+  RunResult r = kiln({"ops", "--json"});
+  ASSERT_EQ(r.code, 0);
+  json ops = json::parse(r.out);
+  ASSERT_TRUE(ops.is_array());
+  std::vector<std::string> names;
+  const std::vector<std::string> param_types{"int", "float", "bool", "string", "enum",
+                                             "color", "vec2", "vec3", "file"};
+  for (const json& op : ops) {
+    names.push_back(op["name"]);
+    EXPECT_FALSE(op["doc"].get<std::string>().empty()) << op["name"];
+    EXPECT_TRUE(op["inputs"].is_array());
+    EXPECT_TRUE(op["output"] == "texture" || op["output"] == "mesh" || op["output"] == "material");
+    for (const json& p : op["params"]) {
+      EXPECT_NE(std::find(param_types.begin(), param_types.end(), p["type"]), param_types.end()) << p;
+      EXPECT_TRUE(p.contains("default")) << p;
+      EXPECT_FALSE(p["doc"].get<std::string>().empty()) << p;
+      if (p["type"] == "enum") {
+        EXPECT_FALSE(p["values"].empty()) << p;
+      }
+      if (p["type"] == "int" || p["type"] == "float") {
+        EXPECT_TRUE(p.contains("min") && p.contains("max")) << p;
+      }
+    }
+  }
+  for (const char* want : {"texture.flat", "texture.perlin", "texture.blur", "mesh.cube", "mesh.sphere",
+                           "mesh.transform", "material"})
+    EXPECT_NE(std::find(names.begin(), names.end(), want), names.end()) << want;
+  RunResult md = kiln({"ops", "--markdown"});
+  EXPECT_EQ(md.code, 0);
+  EXPECT_NE(md.out.find("## `texture.perlin`"), std::string::npos);
+}
+
+TEST(Cli, SchemaIsDraft202012AndKnowsEveryOp) {
+  RunResult r = kiln({"schema"});
+  ASSERT_EQ(r.code, 0);
+  json s = json::parse(r.out);
+  EXPECT_EQ(s["$schema"], "https://json-schema.org/draft/2020-12/schema");
+  json ops = json::parse(kiln({"ops", "--json"}).out);
+  const json& variants = s["properties"]["ops"]["items"]["oneOf"];
+  ASSERT_EQ(variants.size(), ops.size());
+  for (size_t i = 0; i < ops.size(); ++i) {
+    EXPECT_EQ(variants[i]["properties"]["op"]["const"], ops[i]["name"]);
+    EXPECT_EQ(variants[i]["properties"]["params"]["properties"].size(), ops[i]["params"].size());
+  }
+}
+
+TEST(Cli, InspectSummarisesPackAndGlb) {
+  kiln::test::TempDir out;
+  ASSERT_EQ(kiln({"bake", kDemo.string(), "-o", out.path().string()}).code, 0);
+  RunResult r = kiln({"inspect", (out.path() / "demo.kpack").string(), "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  json s = json::parse(r.out);
+  EXPECT_EQ(s["name"], "demo");
+  EXPECT_EQ(s["geobuffers"].size(), 2u);
+  EXPECT_EQ(s["exports"].size(), 3u);
+  EXPECT_EQ(s["materials"].size(), 2u);
+  // The shared stone texture is stored once although two exports use it.
+  EXPECT_EQ(s["textures"].size(), 3u);
+  RunResult g = kiln({"inspect", (out.path() / "ball.glb").string(), "--json"});
+  ASSERT_EQ(g.code, 0) << g.err;
+  json gs = json::parse(g.out);
+  EXPECT_EQ(gs["primitives"], 1);
+  EXPECT_GT(gs["triangles"].get<int>(), 1000);
+  RunResult text = kiln({"inspect", (out.path() / "demo.kpack").string()});
+  EXPECT_EQ(text.code, 0);
+  EXPECT_NE(text.out.find("geobuffer geo/ball/0"), std::string::npos) << text.out;
+}
+
+TEST(Cli, InspectOfADamagedPackNamesTheChunk) {
+  kiln::test::TempDir out;
+  ASSERT_EQ(kiln({"bake", kDemo.string(), "-o", out.path().string()}).code, 0);
+  fs::path pack = out.path() / "demo.kpack";
+  std::string bytes = slurp(pack);
+  // Flip single bytes across the second half of the file (payloads); each
+  // must be reported naming a chunk, unless it landed in alignment padding.
+  bool named = false;
+  for (size_t off = bytes.size() / 2; off < bytes.size() && !named; off += 997) {
+    std::string damaged = bytes;
+    damaged[off] = char(damaged[off] ^ 0x5a);
+    fs::path bad = out.path() / "bad.kpack";
+    std::ofstream(bad, std::ios::binary) << damaged;
+    RunResult r = kiln({"inspect", bad.string()});
+    if (r.code == 0) continue;
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("chunk "), std::string::npos) << r.err;
+    named = r.err.find("checksum mismatch") != std::string::npos;
+  }
+  EXPECT_TRUE(named) << "no flipped payload byte was reported as a checksum mismatch";
+  std::ofstream(out.path() / "short.kpack", std::ios::binary) << bytes.substr(0, 100);
+  RunResult t = kiln({"inspect", (out.path() / "short.kpack").string()});
+  EXPECT_EQ(t.code, 1);
+  EXPECT_NE(t.err.find("short.kpack"), std::string::npos) << t.err;
+}
+
+TEST(Cli, TwoProjectsWritingTheSameFileIsAnError) {
+  kiln::test::TempDir dir;
+  fs::path a = dir.write("a.kiln.json",
+                         R"({"kiln": 1, "name": "a", "ops": [{"id": "t", "op": "texture.flat"}], "exports": [{"name": "t", "texture": "t"}]})");
+  fs::path b = dir.write("b.kiln.json",
+                         R"({"kiln": 1, "name": "b", "ops": [{"id": "t", "op": "texture.flat"}], "exports": [{"name": "t", "texture": "t"}]})");
+  RunResult r = kiln({"bake", a.string(), b.string(), "-o", (dir.path() / "out").string()});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("already written by another project"), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::exists(dir.path() / "out" / "a.kpack"));
+  EXPECT_FALSE(fs::exists(dir.path() / "out" / "b.kpack"));
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Cli, OperatorReferenceInDocsIsCurrent) {
+  RunResult md = kiln({"ops", "--markdown"});
+  ASSERT_EQ(md.code, 0);
+  EXPECT_EQ(md.out, slurp(fs::path(KILN_SOURCE_DIR) / "docs/ops.md"))
+      << "docs/ops.md is stale: run `build/kiln ops --markdown > docs/ops.md`";
+}
+
+}  // namespace

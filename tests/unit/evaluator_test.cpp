@@ -1,0 +1,769 @@
+// The evaluator's contract on real graphs built from project text: dependency
+// order, running only what the roots need, in-place hand-over of inputs,
+// freeing of intermediates, parallelism, determinism, errors, memory reports,
+// and the node hashes the graph builder computes.
+//
+// The ops used here are registered by this file (names "test.*"); they record
+// what they saw in a mutex-protected tracker that each test resets.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "baker/graph/evaluator.h"
+#include "baker/graph/graph.h"
+#include "baker/ops/op_context.h"
+#include "baker/ops/registry.h"
+#include "formats/project/project_file.h"
+
+namespace kiln {
+namespace {
+
+// ---------------------------------------------------------------------------
+// What the test ops saw.
+
+struct OpRecord {
+  const Texture* result = nullptr;  // the object the op returned
+  std::weak_ptr<Texture> alive;     // the same object, without keeping it alive
+  // test.inplace only:
+  const Texture* producer = nullptr;  // the input object the evaluator bound
+  const Texture* taken = nullptr;     // what take_as handed over
+  bool took_producer_object = false;  // taken == producer: modified in place
+  uint16_t seen = 0;                  // first channel of the input before the change
+};
+
+struct Tracker {
+  std::mutex mutex;
+  std::map<std::string, OpRecord> ops;  // by op id
+  std::vector<std::string> ran;         // op ids in the order they returned
+  std::atomic<int> running{0};          // test.slow ops inside their run function
+  std::atomic<int> max_running{0};
+
+  void reset() {
+    std::lock_guard lock(mutex);
+    ops.clear();
+    ran.clear();
+    running = 0;
+    max_running = 0;
+  }
+};
+
+Tracker& tracker() {
+  static Tracker t;
+  return t;
+}
+
+void record_result(const std::string& id, const std::shared_ptr<Texture>& tex, OpRecord rec = {}) {
+  rec.result = tex.get();
+  rec.alive = tex;
+  std::lock_guard lock(tracker().mutex);
+  tracker().ops[id] = rec;
+  tracker().ran.push_back(id);
+}
+
+// ---------------------------------------------------------------------------
+// Test ops.
+
+// Pixel k holds value + k in every channel (mod 65536).
+Value run_source(OpContext& ctx) {
+  const int side = ctx.param_int("side");
+  auto tex = std::make_shared<Texture>(side, side);
+  const int value = ctx.param_int("value");
+  for (size_t i = 0; i < tex->rgba.size(); ++i) tex->rgba[i] = uint16_t(value + int(i / 4));
+  record_result(ctx.op_id(), tex);
+  return tex;
+}
+
+OpSpec source_spec() {
+  OpSpec s;
+  s.name = "test.source";
+  s.doc = "A side x side texture holding `value` (plus the pixel index).";
+  s.output = ValueType::texture;
+  s.params = {ParamSpec::Integer("value", 0, 0, 65535, "First pixel's channels."),
+              ParamSpec::Integer("side", 1, 1, 64, "Width and height.")};
+  s.run = run_source;
+  return s;
+}
+
+// Channel-wise sum of every input plus `bias`, mod 65536; reads inputs only.
+Value run_add(OpContext& ctx) {
+  const Texture& first = ctx.input_as<Texture>(0);
+  auto out = std::make_shared<Texture>(first.width, first.height);
+  const int bias = ctx.param_int("bias");
+  for (uint16_t& v : out->rgba) v = uint16_t(bias);
+  for (size_t i = 0; i < ctx.input_count(); ++i) {
+    const Texture& t = ctx.input_as<Texture>(i);
+    if (t.width != out->width || t.height != out->height)
+      throw OpError("", "inputs differ in size");
+    for (size_t k = 0; k < out->rgba.size(); ++k) out->rgba[k] = uint16_t(out->rgba[k] + t.rgba[k]);
+  }
+  record_result(ctx.op_id(), out);
+  return out;
+}
+
+OpSpec add_spec() {
+  OpSpec s;
+  s.name = "test.add";
+  s.doc = "Sum of its inputs.";
+  s.inputs = {{"in", ValueType::texture, true, false}};
+  s.output = ValueType::texture;
+  s.params = {ParamSpec::Integer("bias", 0, 0, 65535, "Added to every channel.")};
+  s.run = run_add;
+  return s;
+}
+
+// Two optional named inputs, summed: only used to see input names in hashes.
+OpSpec named_spec() {
+  OpSpec s;
+  s.name = "test.named";
+  s.doc = "Sum of its named inputs.";
+  s.inputs = {{"x", ValueType::texture, false, true}, {"y", ValueType::texture, false, true}};
+  s.output = ValueType::texture;
+  s.params = {ParamSpec::Integer("bias", 0, 0, 65535, "Added to every channel.")};
+  s.run = run_add;
+  return s;
+}
+
+// Takes its input for modification and adds `delta` to every channel.
+Value run_inplace(OpContext& ctx) {
+  OpRecord rec;
+  rec.producer = &ctx.input_as<Texture>(0);
+  rec.seen = rec.producer->rgba.at(0);
+  std::shared_ptr<Texture> tex = ctx.take_as<Texture>(0);
+  rec.taken = tex.get();
+  rec.took_producer_object = rec.taken == rec.producer;
+  const int delta = ctx.param_int("delta");
+  for (uint16_t& v : tex->rgba) v = uint16_t(v + delta);
+  record_result(ctx.op_id(), tex, rec);
+  return tex;
+}
+
+OpSpec inplace_spec() {
+  OpSpec s;
+  s.name = "test.inplace";
+  s.doc = "Its input plus `delta`, changed in place when possible.";
+  s.inputs = {{"in", ValueType::texture, false, false}};
+  s.output = ValueType::texture;
+  s.params = {ParamSpec::Integer("delta", 1, 0, 65535, "Added to every channel.")};
+  s.run = run_inplace;
+  return s;
+}
+
+Value run_fail(OpContext&) {
+  throw OpError("value", "boom");
+}
+
+OpSpec fail_spec() {
+  OpSpec s;
+  s.name = "test.fail";
+  s.doc = "Always fails, blaming `value`.";
+  s.inputs = {{"in", ValueType::texture, true, true}};
+  s.output = ValueType::texture;
+  s.params = {ParamSpec::Integer("value", 0, 0, 65535, "Blamed.")};
+  s.run = run_fail;
+  return s;
+}
+
+// A source that stays in its run function until another test.slow op has
+// been seen running at the same time, or `wait_ms` have passed.
+Value run_slow(OpContext& ctx) {
+  Tracker& t = tracker();
+  const int now = ++t.running;
+  int seen = t.max_running.load();
+  while (now > seen && !t.max_running.compare_exchange_weak(seen, now)) {
+  }
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(ctx.param_int("wait_ms"));
+  while (t.max_running.load() < 2 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  auto tex = std::make_shared<Texture>(1, 1);
+  for (uint16_t& v : tex->rgba) v = uint16_t(ctx.param_int("value"));
+  --t.running;
+  record_result(ctx.op_id(), tex);
+  return tex;
+}
+
+OpSpec slow_spec() {
+  OpSpec s;
+  s.name = "test.slow";
+  s.doc = "A 1x1 `value` texture made slowly.";
+  s.output = ValueType::texture;
+  s.params = {ParamSpec::Integer("value", 0, 0, 65535, "Every channel."),
+              ParamSpec::Integer("wait_ms", 5, 0, 60000, "Longest wait for a concurrent peer.")};
+  s.run = run_slow;
+  return s;
+}
+
+const OpRegistration source_reg{source_spec()};
+const OpRegistration add_reg{add_spec()};
+const OpRegistration named_reg{named_spec()};
+const OpRegistration inplace_reg{inplace_spec()};
+const OpRegistration fail_reg{fail_spec()};
+const OpRegistration slow_reg{slow_spec()};
+
+// ---------------------------------------------------------------------------
+// Helpers.
+
+struct Built {
+  Diagnostics diags;
+  Project project;
+  Graph graph;
+
+  size_t node(const std::string& id) const {
+    for (size_t n = 0; n < graph.nodes.size(); ++n)
+      if (graph.nodes[n].id == id) return n;
+    ADD_FAILURE() << "no node '" << id << "'";
+    return 0;
+  }
+  std::vector<size_t> nodes(const std::vector<std::string>& ids) const {
+    std::vector<size_t> out;
+    for (const std::string& id : ids) out.push_back(node(id));
+    return out;
+  }
+  const Hash128& hash(const std::string& id) const { return graph.nodes[node(id)].hash; }
+};
+
+// Builds the graph of a project whose "ops" array is `ops` (JSON text).
+std::unique_ptr<Built> build(const std::string& ops, const std::string& exports = "[]") {
+  auto b = std::make_unique<Built>();
+  const std::string text =
+      "{\"kiln\": 1, \"name\": \"t\", \"ops\": " + ops + ", \"exports\": " + exports + "}";
+  b->project = load_project_text(text, "p.kiln.json", b->diags);
+  if (!b->diags.has_errors()) b->graph = build_graph(b->project, Registry::global(), b->diags);
+  for (const Diagnostic& d : b->diags.all())
+    if (d.severity == Severity::Error) ADD_FAILURE() << d.format();
+  return b;
+}
+
+// An evaluation with everything its callbacks reported.
+struct Event {
+  bool started = false;  // on_op_start, else on_op_done
+  size_t node = 0;
+};
+
+struct Traced {
+  EvalResult result;
+  std::vector<Event> events;         // both callbacks, in call order
+  std::vector<size_t> started;       // nodes, in start order
+  std::vector<size_t> finished;      // nodes, in finish order
+  std::vector<OpRunStats> reported;  // as on_op_done saw them, in finish order
+  std::vector<size_t> done_counts;   // `done` of each on_op_done call
+  std::vector<size_t> total_counts;  // `total` of each on_op_done call
+};
+
+Traced run(const Graph& g, const std::vector<size_t>& roots, int threads) {
+  Traced t;
+  EvalOptions opts;
+  opts.threads = threads;
+  opts.on_op_start = [&](size_t node) {
+    t.events.push_back({true, node});
+    t.started.push_back(node);
+  };
+  opts.on_op_done = [&](const OpRunStats& st, size_t done, size_t total) {
+    t.events.push_back({false, st.node});
+    t.finished.push_back(st.node);
+    t.reported.push_back(st);
+    t.done_counts.push_back(done);
+    t.total_counts.push_back(total);
+  };
+  t.result = evaluate(g, roots, opts);
+  return t;
+}
+
+const Texture& tex(const Value& v) {
+  return *std::get<std::shared_ptr<Texture>>(v);
+}
+
+uint16_t first_channel(const Value& v) {
+  return tex(v).rgba.at(0);
+}
+
+// Errors as text, for failure messages.
+std::string describe(const EvalResult& r) {
+  std::string s;
+  for (const EvalError& e : r.errors)
+    s += "node " + std::to_string(e.node) + " '" + e.param + "': " + e.message + "\n";
+  return s;
+}
+
+OpRecord record_of(const std::string& id) {
+  std::lock_guard lock(tracker().mutex);
+  auto it = tracker().ops.find(id);
+  if (it == tracker().ops.end()) {
+    ADD_FAILURE() << "op '" << id << "' did not run";
+    return {};
+  }
+  return it->second;
+}
+
+std::set<std::string> ran_ids() {
+  std::lock_guard lock(tracker().mutex);
+  return {tracker().ran.begin(), tracker().ran.end()};
+}
+
+class Evaluator : public ::testing::Test {
+ protected:
+  void SetUp() override { tracker().reset(); }
+};
+
+// ---------------------------------------------------------------------------
+// Scheduling.
+
+TEST_F(Evaluator, RunsEachOpAfterItsInputsAndComputesTheirValues) {
+  auto b = build(R"([
+    {"id": "a", "op": "test.source", "params": {"value": 1}},
+    {"id": "b", "op": "test.source", "params": {"value": 2}},
+    {"id": "c", "op": "test.add", "in": ["a", "b"]},
+    {"id": "d", "op": "test.source", "params": {"value": 5}},
+    {"id": "e", "op": "test.add", "in": ["c", "d", "a"]},
+    {"id": "f", "op": "test.add", "in": ["e", "e"]},
+    {"id": "g", "op": "test.add", "in": ["f", "b"]},
+    {"id": "x", "op": "test.source", "params": {"value": 65535}},
+    {"id": "y", "op": "test.source", "params": {"value": 2}},
+    {"id": "w", "op": "test.add", "in": ["x", "y"]}
+  ])",
+                 R"([{"name": "g", "texture": "g"}, {"name": "w", "texture": "w"}])");
+  ASSERT_EQ(b->graph.exports.size(), 2u);
+  const std::vector<size_t> roots = {b->graph.exports[0].node, b->graph.exports[1].node};
+  EXPECT_EQ(roots, b->nodes({"g", "w"}));
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    tracker().reset();
+    Traced t = run(b->graph, roots, threads);
+    ASSERT_TRUE(t.result.errors.empty()) << describe(t.result);
+    ASSERT_EQ(t.result.roots.size(), 2u);
+    EXPECT_EQ(first_channel(t.result.roots[0]), 20);  // ((1+2)+5+1)*2 + 2
+    EXPECT_EQ(first_channel(t.result.roots[1]), 1);   // 65535 + 2 wraps
+    // Every op started once and finished once, after each of its inputs had
+    // finished (the callbacks are serialised, so their order is a timeline).
+    ASSERT_EQ(t.started.size(), b->graph.nodes.size());
+    ASSERT_EQ(t.finished.size(), b->graph.nodes.size());
+    std::map<size_t, size_t> start_at, finish_at;
+    for (size_t k = 0; k < t.events.size(); ++k)
+      (t.events[k].started ? start_at : finish_at)[t.events[k].node] = k;
+    ASSERT_EQ(start_at.size(), b->graph.nodes.size());
+    ASSERT_EQ(finish_at.size(), b->graph.nodes.size());
+    for (size_t n = 0; n < b->graph.nodes.size(); ++n) {
+      EXPECT_LT(start_at[n], finish_at[n]) << b->graph.nodes[n].id;
+      for (size_t in : b->graph.nodes[n].inputs)
+        EXPECT_LT(finish_at[in], start_at[n])
+            << b->graph.nodes[n].id << " started before its input " << b->graph.nodes[in].id
+            << " finished";
+    }
+    // Seen from inside the ops: each returned after its inputs had returned.
+    std::map<std::string, size_t> returned_at;
+    {
+      std::lock_guard lock(tracker().mutex);
+      for (size_t k = 0; k < tracker().ran.size(); ++k) returned_at[tracker().ran[k]] = k;
+      ASSERT_EQ(tracker().ran.size(), b->graph.nodes.size());
+    }
+    for (const GraphNode& node : b->graph.nodes)
+      for (size_t in : node.inputs)
+        EXPECT_LT(returned_at.at(b->graph.nodes[in].id), returned_at.at(node.id)) << node.id;
+    // Progress counts up to the total.
+    for (size_t k = 0; k < t.done_counts.size(); ++k) {
+      EXPECT_EQ(t.done_counts[k], k + 1);
+      EXPECT_EQ(t.total_counts[k], b->graph.nodes.size());
+    }
+  }
+}
+
+TEST_F(Evaluator, RunsOnlyWhatTheRootsNeed) {
+  auto b = build(R"([
+    {"id": "a", "op": "test.source", "params": {"value": 1}},
+    {"id": "b", "op": "test.source", "params": {"value": 2}},
+    {"id": "c", "op": "test.add", "in": ["a"], "params": {"bias": 10}},
+    {"id": "u", "op": "test.source", "params": {"value": 7}},
+    {"id": "v", "op": "test.add", "in": ["u", "b"]},
+    {"id": "z", "op": "test.fail", "in": ["c"]}
+  ])");
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    tracker().reset();
+    Traced t = run(b->graph, {b->node("c")}, threads);
+    ASSERT_TRUE(t.result.errors.empty()) << describe(t.result);
+    ASSERT_EQ(t.result.roots.size(), 1u);
+    EXPECT_EQ(first_channel(t.result.roots[0]), 11);
+    EXPECT_EQ(ran_ids(), (std::set<std::string>{"a", "c"}));
+    EXPECT_EQ(std::set<size_t>(t.started.begin(), t.started.end()),
+              (std::set<size_t>{b->node("a"), b->node("c")}));
+    EXPECT_EQ(t.result.ops_needed, 2u);
+    ASSERT_EQ(t.result.stats.size(), t.result.ops_needed);
+    // Stats are in node order.
+    std::vector<size_t> expected = b->nodes({"a", "c"});
+    std::sort(expected.begin(), expected.end());
+    EXPECT_EQ(t.result.stats[0].node, expected[0]);
+    EXPECT_EQ(t.result.stats[1].node, expected[1]);
+  }
+  // No roots: nothing runs.
+  tracker().reset();
+  Traced none = run(b->graph, {}, 2);
+  EXPECT_TRUE(none.result.errors.empty());
+  EXPECT_TRUE(none.result.roots.empty());
+  EXPECT_TRUE(none.result.stats.empty());
+  EXPECT_EQ(none.result.ops_needed, 0u);
+  EXPECT_TRUE(none.started.empty());
+  EXPECT_TRUE(ran_ids().empty());
+}
+
+// ---------------------------------------------------------------------------
+// In-place hand-over.
+
+TEST_F(Evaluator, SoleConsumerGetsTheProducersObject) {
+  auto b = build(R"([
+    {"id": "s", "op": "test.source", "params": {"value": 10}},
+    {"id": "i", "op": "test.inplace", "in": ["s"], "params": {"delta": 1}},
+    {"id": "j", "op": "test.inplace", "in": ["i"], "params": {"delta": 2}}
+  ])");
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    tracker().reset();
+    Traced t = run(b->graph, {b->node("j")}, threads);
+    ASSERT_TRUE(t.result.errors.empty()) << describe(t.result);
+    ASSERT_EQ(t.result.roots.size(), 1u);
+    EXPECT_EQ(first_channel(t.result.roots[0]), 13);
+    const OpRecord s = record_of("s"), i = record_of("i"), j = record_of("j");
+    // The evaluator binds the producer's result itself (no copy to peek)...
+    EXPECT_EQ(i.producer, s.result);
+    EXPECT_EQ(j.producer, i.result);
+    // ...and take hands that very object over to its only consumer.
+    EXPECT_TRUE(i.took_producer_object);
+    EXPECT_TRUE(j.took_producer_object);
+    EXPECT_EQ(i.taken, s.result);
+    EXPECT_EQ(j.taken, s.result);
+    // One object went all the way through the chain to the root.
+    EXPECT_EQ(&tex(t.result.roots[0]), s.result);
+    EXPECT_EQ(i.seen, 10);
+    EXPECT_EQ(j.seen, 11);
+  }
+}
+
+TEST_F(Evaluator, InputWithTwoConsumersIsCopiedForTheFirstTaker) {
+  auto b = build(R"([
+    {"id": "s", "op": "test.source", "params": {"value": 10}},
+    {"id": "i1", "op": "test.inplace", "in": ["s"], "params": {"delta": 1}},
+    {"id": "i2", "op": "test.inplace", "in": ["s"], "params": {"delta": 2}}
+  ])");
+  const std::vector<size_t> roots = b->nodes({"i1", "i2"});
+  for (int threads : {1, 2}) {
+    // Several rounds, so that both consumers get to run concurrently.
+    for (int round = 0; round < 20; ++round) {
+      SCOPED_TRACE("threads " + std::to_string(threads) + " round " + std::to_string(round));
+      tracker().reset();
+      Traced t = run(b->graph, roots, threads);
+      ASSERT_TRUE(t.result.errors.empty()) << describe(t.result);
+      ASSERT_EQ(t.result.roots.size(), 2u);
+      EXPECT_EQ(first_channel(t.result.roots[0]), 11);
+      EXPECT_EQ(first_channel(t.result.roots[1]), 12);
+      EXPECT_NE(&tex(t.result.roots[0]), &tex(t.result.roots[1]));
+      const OpRecord s = record_of("s"), i1 = record_of("i1"), i2 = record_of("i2");
+      // Both saw the producer's value unchanged before taking it.
+      EXPECT_EQ(i1.seen, 10);
+      EXPECT_EQ(i2.seen, 10);
+      EXPECT_EQ(i1.producer, s.result);
+      EXPECT_EQ(i2.producer, s.result);
+      const int in_place = int(i1.took_producer_object) + int(i2.took_producer_object);
+      EXPECT_LE(in_place, 1);
+      // On one thread the second taker is the only one left, so it gets the
+      // object itself.
+      if (threads == 1) {
+        EXPECT_EQ(in_place, 1);
+      }
+    }
+  }
+}
+
+TEST_F(Evaluator, RootIsNeverModifiedInPlace) {
+  auto b = build(R"([
+    {"id": "s", "op": "test.source", "params": {"value": 10}},
+    {"id": "i", "op": "test.inplace", "in": ["s"], "params": {"delta": 1}}
+  ])");
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    tracker().reset();
+    Traced t = run(b->graph, b->nodes({"i", "s", "s"}), threads);
+    ASSERT_TRUE(t.result.errors.empty()) << describe(t.result);
+    ASSERT_EQ(t.result.roots.size(), 3u);
+    EXPECT_EQ(first_channel(t.result.roots[0]), 11);
+    EXPECT_EQ(first_channel(t.result.roots[1]), 10);
+    // A root listed twice gets the same value twice.
+    EXPECT_EQ(&tex(t.result.roots[1]), &tex(t.result.roots[2]));
+    const OpRecord s = record_of("s"), i = record_of("i");
+    EXPECT_FALSE(i.took_producer_object);
+    EXPECT_EQ(&tex(t.result.roots[1]), s.result);
+    EXPECT_NE(&tex(t.result.roots[0]), s.result);
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Freeing.
+
+TEST_F(Evaluator, OnlyTheRootsOutliveTheEvaluation) {
+  auto b = build(R"([
+    {"id": "s1", "op": "test.source", "params": {"value": 1}},
+    {"id": "s2", "op": "test.source", "params": {"value": 2}},
+    {"id": "s3", "op": "test.source", "params": {"value": 3}},
+    {"id": "a", "op": "test.add", "in": ["s1", "s2"]},
+    {"id": "b", "op": "test.add", "in": ["a", "s3"]},
+    {"id": "t", "op": "test.source", "params": {"value": 4}},
+    {"id": "k", "op": "test.inplace", "in": ["t"]},
+    {"id": "m", "op": "test.add", "in": ["k", "b"]}
+  ])");
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    tracker().reset();
+    {
+      Traced t = run(b->graph, b->nodes({"b", "s2", "m"}), threads);
+      ASSERT_TRUE(t.result.errors.empty()) << describe(t.result);
+      ASSERT_EQ(t.result.roots.size(), 3u);
+      EXPECT_EQ(first_channel(t.result.roots[0]), 6);
+      EXPECT_EQ(first_channel(t.result.roots[1]), 2);
+      EXPECT_EQ(first_channel(t.result.roots[2]), 11);
+      for (const char* id : {"s1", "s3", "a", "t", "k"})
+        EXPECT_TRUE(record_of(id).alive.expired()) << id << " is still alive";
+      // The roots are alive, held by the result alone.
+      const char* root_ids[] = {"b", "s2", "m"};
+      for (size_t r = 0; r < 3; ++r) {
+        std::shared_ptr<Texture> held = record_of(root_ids[r]).alive.lock();
+        EXPECT_EQ(held.get(), &tex(t.result.roots[r])) << root_ids[r];
+        EXPECT_EQ(held.use_count(), 2) << root_ids[r];  // `held` and the result
+      }
+    }
+    // Nothing leaks once the result is gone.
+    for (const char* id : {"s1", "s2", "s3", "a", "b", "t", "k", "m"})
+      EXPECT_TRUE(record_of(id).alive.expired()) << id;
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Parallelism and determinism.
+
+TEST_F(Evaluator, IndependentBranchesRunConcurrentlyOnTwoThreads) {
+  // Each slow op waits (up to 30 s) until it has seen the other one running.
+  auto b = build(R"([
+    {"id": "p1", "op": "test.slow", "params": {"value": 1, "wait_ms": 30000}},
+    {"id": "p2", "op": "test.slow", "params": {"value": 2, "wait_ms": 30000}},
+    {"id": "j", "op": "test.add", "in": ["p1", "p2"]}
+  ])");
+  Traced t = run(b->graph, {b->node("j")}, 2);
+  ASSERT_TRUE(t.result.errors.empty()) << describe(t.result);
+  ASSERT_EQ(t.result.roots.size(), 1u);
+  EXPECT_EQ(first_channel(t.result.roots[0]), 3);
+  EXPECT_EQ(tracker().max_running.load(), 2);
+}
+
+TEST_F(Evaluator, OneThreadRunsOneOpAtATime) {
+  auto b = build(R"([
+    {"id": "p1", "op": "test.slow", "params": {"value": 1, "wait_ms": 20}},
+    {"id": "p2", "op": "test.slow", "params": {"value": 2, "wait_ms": 20}},
+    {"id": "p3", "op": "test.slow", "params": {"value": 3, "wait_ms": 20}},
+    {"id": "p4", "op": "test.slow", "params": {"value": 4, "wait_ms": 20}},
+    {"id": "j", "op": "test.add", "in": ["p1", "p2", "p3", "p4"]}
+  ])");
+  Traced t = run(b->graph, {b->node("j")}, 1);
+  ASSERT_TRUE(t.result.errors.empty()) << describe(t.result);
+  ASSERT_EQ(t.result.roots.size(), 1u);
+  EXPECT_EQ(first_channel(t.result.roots[0]), 10);
+  EXPECT_EQ(tracker().max_running.load(), 1);
+}
+
+TEST_F(Evaluator, SameValuesOnOneAndTwoThreads) {
+  auto b = build(R"([
+    {"id": "a", "op": "test.source", "params": {"value": 100, "side": 4}},
+    {"id": "b", "op": "test.source", "params": {"value": 65000, "side": 4}},
+    {"id": "c", "op": "test.source", "params": {"value": 7, "side": 4}},
+    {"id": "ab", "op": "test.add", "in": ["a", "b"], "params": {"bias": 3}},
+    {"id": "ia", "op": "test.inplace", "in": ["a"], "params": {"delta": 1000}},
+    {"id": "ib", "op": "test.inplace", "in": ["b"], "params": {"delta": 2000}},
+    {"id": "iab", "op": "test.inplace", "in": ["ab"], "params": {"delta": 5}},
+    {"id": "m", "op": "test.add", "in": ["ia", "ib", "c", "iab"]},
+    {"id": "n", "op": "test.add", "in": ["m", "m", "c"], "params": {"bias": 9}},
+    {"id": "ic", "op": "test.inplace", "in": ["c"], "params": {"delta": 1}}
+  ])");
+  const std::vector<size_t> roots = b->nodes({"n", "ab", "ic", "ia"});
+  auto values = [&](int threads) {
+    tracker().reset();
+    Traced t = run(b->graph, roots, threads);
+    EXPECT_TRUE(t.result.errors.empty()) << describe(t.result);
+    EXPECT_EQ(t.result.ops_needed, b->graph.nodes.size());
+    std::vector<std::vector<uint16_t>> out;
+    for (const Value& v : t.result.roots) out.push_back(tex(v).rgba);
+    return out;
+  };
+  const std::vector<std::vector<uint16_t>> one = values(1);
+  ASSERT_EQ(one.size(), roots.size());
+  // Spot check against a hand computation: pixel 0 of ab = 100 + 65000 + 3.
+  EXPECT_EQ(one[1].at(0), 65103);
+  EXPECT_EQ(one[2].at(0), 8);
+  EXPECT_EQ(one[3].at(0), 1100);
+  for (int round = 0; round < 10; ++round) {
+    SCOPED_TRACE("round " + std::to_string(round));
+    EXPECT_EQ(values(2), one);
+  }
+  EXPECT_EQ(values(1), one);
+}
+
+// ---------------------------------------------------------------------------
+// Errors.
+
+TEST_F(Evaluator, FailingOpIsReportedAndStopsItsDownstream) {
+  auto b = build(R"([
+    {"id": "s", "op": "test.source", "params": {"value": 1}},
+    {"id": "f", "op": "test.fail", "in": ["s"]},
+    {"id": "d", "op": "test.add", "in": ["f"]},
+    {"id": "e", "op": "test.add", "in": ["d", "s"]}
+  ])");
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    tracker().reset();
+    Traced t = run(b->graph, {b->node("e")}, threads);
+    ASSERT_EQ(t.result.errors.size(), 1u) << describe(t.result);
+    EXPECT_EQ(t.result.errors[0].node, b->node("f"));
+    EXPECT_EQ(t.result.errors[0].param, "value");
+    EXPECT_EQ(t.result.errors[0].message, "boom");
+    EXPECT_TRUE(t.result.roots.empty());
+    EXPECT_EQ(t.result.ops_needed, 4u);
+    EXPECT_EQ(ran_ids(), std::set<std::string>{"s"});
+    for (size_t n : t.started) {
+      EXPECT_NE(n, b->node("d"));
+      EXPECT_NE(n, b->node("e"));
+    }
+    // Only ops that succeeded have stats.
+    ASSERT_EQ(t.result.stats.size(), 1u);
+    EXPECT_EQ(t.result.stats[0].node, b->node("s"));
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Memory reports.
+
+TEST_F(Evaluator, ReportsResultAndLiveMemory) {
+  auto b = build(R"([
+    {"id": "big", "op": "test.source", "params": {"value": 1, "side": 16}},
+    {"id": "small", "op": "test.source", "params": {"value": 2, "side": 2}},
+    {"id": "r", "op": "test.add", "in": ["small", "small"]},
+    {"id": "i", "op": "test.inplace", "in": ["big"]}
+  ])");
+  const size_t big_bytes = 16 * 16 * 4 * sizeof(uint16_t);
+  const size_t small_bytes = 2 * 2 * 4 * sizeof(uint16_t);
+  const std::map<size_t, size_t> expected_output = {{b->node("big"), big_bytes},
+                                                    {b->node("small"), small_bytes},
+                                                    {b->node("r"), small_bytes},
+                                                    {b->node("i"), big_bytes}};
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    tracker().reset();
+    Traced t = run(b->graph, b->nodes({"i", "r"}), threads);
+    ASSERT_TRUE(t.result.errors.empty()) << describe(t.result);
+    ASSERT_EQ(t.result.stats.size(), 4u);
+    EXPECT_GT(t.result.peak_bytes, 0u);
+    EXPECT_GE(t.result.peak_bytes, big_bytes);
+    for (const OpRunStats& st : t.result.stats) {
+      SCOPED_TRACE(b->graph.nodes[st.node].id);
+      EXPECT_EQ(st.output_bytes, expected_output.at(st.node));
+      EXPECT_GE(st.live_bytes, st.output_bytes);  // its own result is live
+      EXPECT_LE(st.live_bytes, t.result.peak_bytes);
+      EXPECT_GE(t.result.peak_bytes, st.output_bytes);
+      EXPECT_GE(st.ms, 0.0);
+    }
+    // on_op_done saw the same stats; after the last op only the roots are live.
+    ASSERT_EQ(t.reported.size(), 4u);
+    for (const OpRunStats& st : t.reported) {
+      auto it = std::find_if(t.result.stats.begin(), t.result.stats.end(),
+                             [&](const OpRunStats& s) { return s.node == st.node; });
+      ASSERT_NE(it, t.result.stats.end());
+      EXPECT_EQ(it->output_bytes, st.output_bytes);
+      EXPECT_EQ(it->live_bytes, st.live_bytes);
+    }
+    EXPECT_EQ(t.reported.back().live_bytes, big_bytes + small_bytes);
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Hashes.
+
+const char* kHashOps = R"([
+  {"id": "a", "op": "test.source", "params": {"value": %A%}},
+  {"id": "b", "op": "test.source", "params": {"value": 2}},
+  {"id": "c", "op": "test.add", "in": ["a"], "params": {"bias": %BIAS%}},
+  {"id": "d", "op": "test.add", "in": ["c", "b"]},
+  {"id": "u", "op": "test.source", "params": {"value": 9}},
+  {"id": "v", "op": "test.inplace", "in": ["u"]}
+])";
+
+std::string hash_ops(int a, int bias) {
+  std::string s = kHashOps;
+  s.replace(s.find("%A%"), 3, std::to_string(a));
+  s.replace(s.find("%BIAS%"), 6, std::to_string(bias));
+  return s;
+}
+
+TEST_F(Evaluator, SameProjectGivesTheSameHashes) {
+  auto b1 = build(hash_ops(1, 0));
+  auto b2 = build(hash_ops(1, 0));
+  ASSERT_EQ(b1->graph.nodes.size(), b2->graph.nodes.size());
+  std::set<Hash128> distinct;
+  for (const char* id : {"a", "b", "c", "d", "u", "v"}) {
+    EXPECT_EQ(b1->hash(id), b2->hash(id)) << id;
+    distinct.insert(b1->hash(id));
+  }
+  EXPECT_EQ(distinct.size(), 6u);
+  // A parameter spelled as its default hashes like the default.
+  auto b3 = build(R"([
+    {"id": "a", "op": "test.source", "params": {"value": 1, "side": 1}},
+    {"id": "b", "op": "test.source", "params": {"value": 2}},
+    {"id": "c", "op": "test.add", "in": ["a"]},
+    {"id": "d", "op": "test.add", "in": ["c", "b"]}
+  ])");
+  for (const char* id : {"a", "b", "c", "d"}) EXPECT_EQ(b1->hash(id), b3->hash(id)) << id;
+}
+
+TEST_F(Evaluator, ParameterChangeRehashesTheNodeAndItsDownstreamOnly) {
+  auto base = build(hash_ops(1, 0));
+  auto changed_source = build(hash_ops(3, 0));
+  for (const char* id : {"a", "c", "d"}) EXPECT_NE(base->hash(id), changed_source->hash(id)) << id;
+  for (const char* id : {"b", "u", "v"}) EXPECT_EQ(base->hash(id), changed_source->hash(id)) << id;
+
+  auto changed_middle = build(hash_ops(1, 5));
+  for (const char* id : {"c", "d"}) EXPECT_NE(base->hash(id), changed_middle->hash(id)) << id;
+  for (const char* id : {"a", "b", "u", "v"})
+    EXPECT_EQ(base->hash(id), changed_middle->hash(id)) << id;
+}
+
+TEST_F(Evaluator, HashDependsOnInputOrderAndNamesButNotIds) {
+  auto b = build(R"([
+    {"id": "a", "op": "test.source", "params": {"value": 1}},
+    {"id": "b", "op": "test.source", "params": {"value": 2}},
+    {"id": "ab", "op": "test.add", "in": ["a", "b"]},
+    {"id": "ba", "op": "test.add", "in": ["b", "a"]},
+    {"id": "nx", "op": "test.named", "in": {"x": "a"}},
+    {"id": "ny", "op": "test.named", "in": {"y": "a"}},
+    {"id": "nxy", "op": "test.named", "in": {"x": "a", "y": "b"}},
+    {"id": "nyx", "op": "test.named", "in": {"x": "b", "y": "a"}},
+    {"id": "a2", "op": "test.source", "params": {"value": 1}},
+    {"id": "ab2", "op": "test.add", "in": ["a2", "b"]}
+  ])");
+  EXPECT_NE(b->hash("ab"), b->hash("ba"));
+  EXPECT_NE(b->hash("nx"), b->hash("ny"));
+  EXPECT_NE(b->hash("nxy"), b->hash("nyx"));
+  // The same computation under other ids is the same content.
+  EXPECT_EQ(b->hash("a"), b->hash("a2"));
+  EXPECT_EQ(b->hash("ab"), b->hash("ab2"));
+  // Sums commute, so the values agree even though the hashes do not.
+  Traced t = run(b->graph, b->nodes({"ab", "ba", "nxy", "nyx"}), 2);
+  ASSERT_TRUE(t.result.errors.empty()) << describe(t.result);
+  ASSERT_EQ(t.result.roots.size(), 4u);
+  for (const Value& v : t.result.roots) EXPECT_EQ(first_channel(v), 3);
+}
+
+}  // namespace
+}  // namespace kiln
