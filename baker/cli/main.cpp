@@ -129,8 +129,7 @@ int main(int argc, char** argv) {
   BakeArgs bake;
   CLI::App* bake_cmd = app.add_subcommand(
       "bake", "Bake projects into DIR: <name>.kpack, <export>.glb, <export>.png");
-  bake_cmd->add_option("projects", bake.projects, "Project files (*.kiln.json)")
-      ->required();
+  bake_cmd->add_option("projects", bake.projects, "Project files (*.kiln.json)")->required();
   bake_cmd->add_option("-o,--out", bake.out_dir, "Output directory")->capture_default_str();
   bake_cmd->add_option("-j,--jobs", bake.threads, "Worker threads (default: all cores)")
       ->check(CLI::Range(1, 1024));

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <mutex>
+#include <stdexcept>
 
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
@@ -17,7 +18,6 @@ namespace {
 struct Slot {
   std::mutex mutex;
   Value value;
-  bool has_value = false;
   size_t bytes = 0;
   int uses_left = 0;  // consumer links (and root references) not yet taken
 };
@@ -81,15 +81,14 @@ class Run {
 
   // Hands one use of a producer's result to a consumer: the last use takes
   // the evaluator's reference away, so the consumer then owns it alone.
-  Value acquire(size_t producer) {
+  // Returns the bytes the consumer frees when it is done (0 unless last).
+  size_t acquire(size_t producer, std::vector<Value>& into) {
     Slot& s = slots_[producer];
     std::lock_guard lock(s.mutex);
-    Value v = s.value;
-    if (--s.uses_left == 0) {
-      s.value = Value{};
-      s.has_value = false;
-    }
-    return v;
+    into.push_back(s.value);
+    if (--s.uses_left > 0) return 0;
+    s.value = Value{};
+    return s.bytes;
   }
 
   class Inputs : public InputSource {
@@ -100,9 +99,12 @@ class Run {
     const Value& peek(size_t i) const override { return values_.at(i); }
     Value take(size_t i) override {
       Value& v = values_.at(i);
-      // use_count 1: no other consumer, root or sibling input holds it.
+      // use_count 1: no other consumer, root or sibling input holds it. The
+      // fence orders our writes after the reads of consumers that let go.
       bool sole = std::visit([](const auto& p) { return p.use_count() == 1; }, v);
-      return sole ? std::move(v) : clone_value(v);
+      if (!sole) return clone_value(v);
+      std::atomic_thread_fence(std::memory_order_acquire);
+      return std::move(v);
     }
     Hash128 hash(size_t i) const override { return g_.nodes[g_.nodes[node_].inputs.at(i)].hash; }
     const std::string& name(size_t i) const override { return g_.nodes[node_].input_names.at(i); }
@@ -122,7 +124,8 @@ class Run {
     }
     std::vector<Value> in;
     in.reserve(node.inputs.size());
-    for (size_t p : node.inputs) in.push_back(acquire(p));
+    size_t freed_bytes = 0;  // inputs whose last use this is, gone after the run
+    for (size_t p : node.inputs) freed_bytes += acquire(p, in);
 
     auto t0 = std::chrono::steady_clock::now();
     Value out;
@@ -152,22 +155,15 @@ class Run {
       Slot& s = slots_[n];
       std::lock_guard lock(s.mutex);
       s.value = std::move(out);
-      s.has_value = true;
       s.bytes = bytes;
     }
     {
       std::lock_guard lock(report_mutex_);
+      // Counted before the inputs are released: an op that worked in place
+      // is charged twice for a moment, so the peak errs on the high side.
       live_bytes_ += bytes;
       peak_bytes_ = std::max(peak_bytes_, live_bytes_);
-      // Inputs whose last use this was are gone once `in` went out of scope.
-      for (size_t p : node.inputs) {
-        Slot& s = slots_[p];
-        std::lock_guard slock(s.mutex);
-        if (!s.has_value && s.bytes) {
-          live_bytes_ -= s.bytes;
-          s.bytes = 0;
-        }
-      }
+      live_bytes_ -= freed_bytes;
       OpRunStats st{n, ms, bytes, live_bytes_};
       stats_.push_back(st);
       ++done_;
@@ -200,6 +196,8 @@ class Run {
 }  // namespace
 
 EvalResult evaluate(const Graph& graph, const std::vector<size_t>& roots, const EvalOptions& opts) {
+  for (size_t r : roots)
+    if (r >= graph.nodes.size()) throw std::out_of_range("evaluate: root node out of range");
   return Run(graph, roots, opts).go();
 }
 

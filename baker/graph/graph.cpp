@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <unordered_map>
 
 #include <fmt/format.h>
@@ -533,9 +532,7 @@ class GraphBuilder {
       for (const ParamSpec& ps : n.spec->params) {
         if (ps.type != ParamType::File) continue;
         fs::path f = n.params[ps.name].get<std::string>();
-        std::ifstream in(f.is_absolute() ? f : n.dir / f, std::ios::binary);
-        std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-        h.add(bytes);
+        h.add_file((f.is_absolute() ? f : n.dir / f).string());
       }
       for (size_t k = 0; k < n.inputs.size(); ++k) {
         h.add(n.input_names[k]);

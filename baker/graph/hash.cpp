@@ -4,6 +4,8 @@
 #include <xxhash.h>
 
 #include <cstdio>
+#include <fstream>
+#include <vector>
 
 namespace kiln {
 
@@ -34,6 +36,25 @@ void Hasher::add(uint64_t value) {
 void Hasher::add(const Hash128& h) {
   add(h.hi);
   add(h.lo);
+}
+
+bool Hasher::add_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    add(std::string_view("\0unreadable"));
+    return false;
+  }
+  std::vector<char> buf(1 << 16);
+  uint64_t total = 0;
+  while (in) {
+    in.read(buf.data(), std::streamsize(buf.size()));
+    std::streamsize n = in.gcount();
+    if (n <= 0) break;
+    XXH3_128bits_update(static_cast<XXH3_state_t*>(state_), buf.data(), size_t(n));
+    total += uint64_t(n);
+  }
+  add(total);
+  return true;
 }
 
 Hash128 Hasher::finish() const {

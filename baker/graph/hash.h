@@ -27,6 +27,9 @@ class Hasher {
   void add(std::string_view bytes);
   void add(uint64_t value);
   void add(const Hash128& h);
+  // Adds a file's content, read in pieces (any size, constant memory).
+  // Returns false, adding only a marker, when the file cannot be read.
+  bool add_file(const std::string& path);
   Hash128 finish() const;
 
  private:

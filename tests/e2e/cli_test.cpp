@@ -114,7 +114,8 @@ TEST(Cli, DemoBakeWritesPackPreviewsAndPngs) {
   ASSERT_EQ(r.code, 0) << r.err;
   std::vector<std::string> names;
   for (const fs::path& f : files_in(out.path())) names.push_back(f.filename().string());
-  EXPECT_EQ(names, (std::vector<std::string>{"ball.glb", "demo.kpack", "plinth.glb", "stone_albedo.png"}));
+  EXPECT_EQ(names,
+            (std::vector<std::string>{"ball.glb", "demo.kpack", "plinth.glb", "stone_albedo.png"}));
   EXPECT_TRUE(r.out.empty()) << "bake prints nothing on stdout: " << r.out;
   EXPECT_NE(r.err.find("kiln: baked demo"), std::string::npos) << r.err;
   // Off a terminal: no progress animation.
@@ -130,7 +131,8 @@ TEST(Cli, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
   ASSERT_EQ(fa.size(), 4u);
   for (const fs::path& f : fa) {
     std::string bytes = slurp(f);
-    EXPECT_EQ(bytes, slurp(b.path() / f.filename())) << f.filename() << " differs between -j 1 and -j 2";
+    EXPECT_EQ(bytes, slurp(b.path() / f.filename()))
+        << f.filename() << " differs between -j 1 and -j 2";
     EXPECT_EQ(bytes, slurp(c.path() / f.filename())) << f.filename() << " differs between runs";
   }
 }
@@ -149,7 +151,8 @@ TEST(Cli, VerboseListsEveryOpOnItsOwnLine) {
 TEST(Cli, ReportHasOpsExportsAndMemory) {
   kiln::test::TempDir out;
   fs::path rep = out.path() / "r.json";
-  ASSERT_EQ(kiln({"bake", kDemo.string(), "-o", out.path().string(), "--report", rep.string()}).code, 0);
+  ASSERT_EQ(
+      kiln({"bake", kDemo.string(), "-o", out.path().string(), "--report", rep.string()}).code, 0);
   json j = json::parse(slurp(rep));
   ASSERT_TRUE(j["ops"].is_array());
   EXPECT_EQ(j["ops"].size(), 9u);
@@ -164,10 +167,11 @@ TEST(Cli, ReportHasOpsExportsAndMemory) {
 
 TEST(Cli, FailedBakeExitsOneAndLeavesExistingFilesAlone) {
   kiln::test::TempDir dir;
-  fs::path proj = dir.write("bad.kiln.json",
-                            "{\"kiln\": 1, \"name\": \"demo\",\n"
-                            " \"ops\": [{\"id\": \"n\", \"op\": \"texture.perlin\", \"params\": {\"octaves\": 40}}],\n"
-                            " \"exports\": [{\"name\": \"n\", \"texture\": \"n\"}]}");
+  fs::path proj = dir.write(
+      "bad.kiln.json",
+      "{\"kiln\": 1, \"name\": \"demo\",\n"
+      " \"ops\": [{\"id\": \"n\", \"op\": \"texture.perlin\", \"params\": {\"octaves\": 40}}],\n"
+      " \"exports\": [{\"name\": \"n\", \"texture\": \"n\"}]}");
   fs::path out = dir.path() / "out";
   fs::create_directories(out);
   std::ofstream(out / "demo.kpack") << "previous pack";
@@ -185,12 +189,14 @@ TEST(Cli, RuntimeOpErrorNamesTheParameter) {
   fs::path proj = dir.write("p.kiln.json",
                             "{\"kiln\": 1, \"name\": \"p\",\n"
                             " \"ops\": [{\"id\": \"c\", \"op\": \"mesh.cube\"},\n"
-                            "  {\"id\": \"t\", \"op\": \"mesh.transform\", \"in\": [\"c\"], \"params\": {\"scale\": [0, 1, 1]}}],\n"
+                            "  {\"id\": \"t\", \"op\": \"mesh.transform\", \"in\": [\"c\"], "
+                            "\"params\": {\"scale\": [0, 1, 1]}}],\n"
                             " \"exports\": [{\"name\": \"t\", \"mesh\": \"t\"}]}");
   RunResult r = kiln({"bake", proj.string(), "-o", (dir.path() / "out").string()});
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find(proj.string() + ":3:"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("op 't': /ops/1/params/scale: mesh.transform failed"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("op 't': /ops/1/params/scale: mesh.transform failed"), std::string::npos)
+      << r.err;
   EXPECT_FALSE(fs::exists(dir.path() / "out" / "p.kpack"));
 }
 
@@ -217,7 +223,8 @@ TEST(Cli, CheckListsEveryErrorAndExitsOne) {
 TEST(Cli, MissingProjectIsAnErrorNotACrash) {
   RunResult r = kiln({"bake", "/nonexistent/x.kiln.json", "-o", "/tmp/kiln-never-written"});
   EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.err.find("/nonexistent/x.kiln.json:1:1: error: no such file"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("/nonexistent/x.kiln.json:1:1: error: no such file"), std::string::npos)
+      << r.err;
   EXPECT_FALSE(fs::exists("/tmp/kiln-never-written"));
 }
 
@@ -243,15 +250,16 @@ TEST(Cli, OpsJsonDescribesEveryOp) {
   json ops = json::parse(r.out);
   ASSERT_TRUE(ops.is_array());
   std::vector<std::string> names;
-  const std::vector<std::string> param_types{"int", "float", "bool", "string", "enum",
-                                             "color", "vec2", "vec3", "file"};
+  const std::vector<std::string> param_types{"int",   "float", "bool", "string", "enum",
+                                             "color", "vec2",  "vec3", "file"};
   for (const json& op : ops) {
     names.push_back(op["name"]);
     EXPECT_FALSE(op["doc"].get<std::string>().empty()) << op["name"];
     EXPECT_TRUE(op["inputs"].is_array());
     EXPECT_TRUE(op["output"] == "texture" || op["output"] == "mesh" || op["output"] == "material");
     for (const json& p : op["params"]) {
-      EXPECT_NE(std::find(param_types.begin(), param_types.end(), p["type"]), param_types.end()) << p;
+      EXPECT_NE(std::find(param_types.begin(), param_types.end(), p["type"]), param_types.end())
+          << p;
       EXPECT_TRUE(p.contains("default")) << p;
       EXPECT_FALSE(p["doc"].get<std::string>().empty()) << p;
       if (p["type"] == "enum") {
@@ -262,8 +270,8 @@ TEST(Cli, OpsJsonDescribesEveryOp) {
       }
     }
   }
-  for (const char* want : {"texture.flat", "texture.perlin", "texture.blur", "mesh.cube", "mesh.sphere",
-                           "mesh.transform", "material"})
+  for (const char* want : {"texture.flat", "texture.perlin", "texture.blur", "mesh.cube",
+                           "mesh.sphere", "mesh.transform", "material"})
     EXPECT_NE(std::find(names.begin(), names.end(), want), names.end()) << want;
   RunResult md = kiln({"ops", "--markdown"});
   EXPECT_EQ(md.code, 0);
@@ -334,10 +342,12 @@ TEST(Cli, InspectOfADamagedPackNamesTheChunk) {
 
 TEST(Cli, TwoProjectsWritingTheSameFileIsAnError) {
   kiln::test::TempDir dir;
-  fs::path a = dir.write("a.kiln.json",
-                         R"({"kiln": 1, "name": "a", "ops": [{"id": "t", "op": "texture.flat"}], "exports": [{"name": "t", "texture": "t"}]})");
-  fs::path b = dir.write("b.kiln.json",
-                         R"({"kiln": 1, "name": "b", "ops": [{"id": "t", "op": "texture.flat"}], "exports": [{"name": "t", "texture": "t"}]})");
+  fs::path a = dir.write(
+      "a.kiln.json",
+      R"({"kiln": 1, "name": "a", "ops": [{"id": "t", "op": "texture.flat"}], "exports": [{"name": "t", "texture": "t"}]})");
+  fs::path b = dir.write(
+      "b.kiln.json",
+      R"({"kiln": 1, "name": "b", "ops": [{"id": "t", "op": "texture.flat"}], "exports": [{"name": "t", "texture": "t"}]})");
   RunResult r = kiln({"bake", a.string(), b.string(), "-o", (dir.path() / "out").string()});
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("already written by another project"), std::string::npos) << r.err;

@@ -18,6 +18,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
 
 #include "baker/graph/evaluator.h"
 #include "baker/graph/graph.h"
@@ -47,6 +49,7 @@ struct Tracker {
   std::vector<std::string> ran;         // op ids in the order they returned
   std::atomic<int> running{0};          // test.slow ops inside their run function
   std::atomic<int> max_running{0};
+  std::atomic<bool> failed{false};  // a test.fail op has thrown
 
   void reset() {
     std::lock_guard lock(mutex);
@@ -54,6 +57,7 @@ struct Tracker {
     ran.clear();
     running = 0;
     max_running = 0;
+    failed = false;
   }
 };
 
@@ -159,6 +163,7 @@ OpSpec inplace_spec() {
 }
 
 Value run_fail(OpContext&) {
+  tracker().failed = true;
   throw OpError("value", "boom");
 }
 
@@ -544,14 +549,64 @@ TEST_F(Evaluator, OnlyTheRootsOutliveTheEvaluation) {
   }
 }
 
+TEST_F(Evaluator, FreesEachResultOnceItsLastConsumerHasRun) {
+  auto b = build(R"([
+    {"id": "s1", "op": "test.source", "params": {"value": 1}},
+    {"id": "s2", "op": "test.source", "params": {"value": 2}},
+    {"id": "a", "op": "test.add", "in": ["s1", "s2"]},
+    {"id": "b", "op": "test.add", "in": ["a"]},
+    {"id": "c", "op": "test.add", "in": ["b", "s2"]},
+    {"id": "d", "op": "test.add", "in": ["c", "a"]},
+    {"id": "e", "op": "test.add", "in": ["d"]}
+  ])");
+  const size_t root = b->node("e");
+  // Needed consumers per node, one entry per link.
+  std::vector<std::vector<size_t>> consumers(b->graph.nodes.size());
+  for (size_t n = 0; n < b->graph.nodes.size(); ++n)
+    for (size_t in : b->graph.nodes[n].inputs) consumers[in].push_back(n);
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    tracker().reset();
+    std::set<size_t> finished;
+    size_t checks = 0;
+    EvalOptions opts;
+    opts.threads = threads;
+    opts.on_op_done = [&](const OpRunStats& st, size_t, size_t) {
+      finished.insert(st.node);
+      for (size_t p : finished) {
+        if (p == root) continue;
+        bool consumed = std::all_of(consumers[p].begin(), consumers[p].end(),
+                                    [&](size_t c) { return finished.count(c) > 0; });
+        // expired() only looks: it must not add a reference of its own.
+        bool expired = record_of(b->graph.nodes[p].id).alive.expired();
+        if (consumed) {
+          EXPECT_TRUE(expired) << b->graph.nodes[p].id << " outlived its consumers";
+          ++checks;
+        } else if (threads == 1) {
+          // Concurrently, a consumer may have run without having reported yet.
+          EXPECT_FALSE(expired) << b->graph.nodes[p].id << " was freed before its consumers ran";
+        }
+      }
+    };
+    EvalResult r = evaluate(b->graph, {root}, opts);
+    ASSERT_TRUE(r.errors.empty()) << describe(r);
+    ASSERT_EQ(r.roots.size(), 1u);
+    EXPECT_EQ(first_channel(r.roots[0]), 8);  // a = b = 3, c = 5, d = e = 8
+    EXPECT_GT(checks, 0u);
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Parallelism and determinism.
 
 TEST_F(Evaluator, IndependentBranchesRunConcurrentlyOnTwoThreads) {
-  // Each slow op waits (up to 30 s) until it has seen the other one running.
+  // Each slow op waits (up to 10 s) until it has seen the other one running.
+  // Two threads must be available even on a one-core machine.
+  tbb::global_control allow(tbb::global_control::max_allowed_parallelism,
+                            size_t(std::max(2, tbb::info::default_concurrency())));
   auto b = build(R"([
-    {"id": "p1", "op": "test.slow", "params": {"value": 1, "wait_ms": 30000}},
-    {"id": "p2", "op": "test.slow", "params": {"value": 2, "wait_ms": 30000}},
+    {"id": "p1", "op": "test.slow", "params": {"value": 1, "wait_ms": 10000}},
+    {"id": "p2", "op": "test.slow", "params": {"value": 2, "wait_ms": 10000}},
     {"id": "j", "op": "test.add", "in": ["p1", "p2"]}
   ])");
   Traced t = run(b->graph, {b->node("j")}, 2);
@@ -641,6 +696,33 @@ TEST_F(Evaluator, FailingOpIsReportedAndStopsItsDownstream) {
     ASSERT_EQ(t.result.stats.size(), 1u);
     EXPECT_EQ(t.result.stats[0].node, b->node("s"));
   }
+}
+
+TEST_F(Evaluator, NoOpStartsAfterAnErrorOnOneThread) {
+  // Independent chains on both sides of the failing op, so that whichever
+  // order the scheduler picks, some ops are still waiting when it fails.
+  auto b = build(R"([
+    {"id": "x1", "op": "test.source", "params": {"value": 1}},
+    {"id": "x2", "op": "test.add", "in": ["x1"]},
+    {"id": "x3", "op": "test.add", "in": ["x2"]},
+    {"id": "s", "op": "test.source", "params": {"value": 1}},
+    {"id": "f", "op": "test.fail", "in": ["s"]},
+    {"id": "y1", "op": "test.source", "params": {"value": 1}},
+    {"id": "y2", "op": "test.add", "in": ["y1"]},
+    {"id": "y3", "op": "test.add", "in": ["y2"]}
+  ])");
+  size_t started_after_failure = 0;
+  EvalOptions opts;
+  opts.threads = 1;
+  opts.on_op_start = [&](size_t) { started_after_failure += tracker().failed ? 1 : 0; };
+  EvalResult r = evaluate(b->graph, b->nodes({"x3", "f", "y3"}), opts);
+  ASSERT_EQ(r.errors.size(), 1u) << describe(r);
+  EXPECT_EQ(r.errors[0].node, b->node("f"));
+  EXPECT_TRUE(r.roots.empty());
+  EXPECT_TRUE(tracker().failed);
+  EXPECT_EQ(started_after_failure, 0u);
+  EXPECT_EQ(r.ops_needed, b->graph.nodes.size());
+  EXPECT_LT(r.stats.size(), r.ops_needed);
 }
 
 // ---------------------------------------------------------------------------

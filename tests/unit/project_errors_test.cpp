@@ -316,11 +316,14 @@ TEST(ProjectErrors, BadIdAndNameAreRejected) {
 TEST(ProjectParams, OneNumberStandsForEveryComponentOfAVector) {
   auto c = check(kHead +
                  "\"ops\": [{\"id\": \"n\", \"op\": \"texture.perlin\"},\n"
-                 "{\"id\": \"b\", \"op\": \"texture.blur\", \"in\": [\"n\"], \"params\": {\"radius\": 2.5}}],\n"
+                 "{\"id\": \"b\", \"op\": \"texture.blur\", \"in\": [\"n\"], \"params\": "
+                 "{\"radius\": 2.5}}],\n"
                  "\"exports\": [{\"name\": \"b\", \"texture\": \"b\"}]}");
   ASSERT_FALSE(c->diags.has_errors());
   EXPECT_EQ(c->graph.nodes[1].params["radius"], (nlohmann::json{2.5, 2.5}));
-  auto bad = check(kHead + "\"ops\": [{\"id\": \"b\", \"op\": \"texture.blur\", \"in\": [\"b\"], \"params\": {\"radius\": [1, 2, 3]}}]}");
+  auto bad = check(kHead +
+                   "\"ops\": [{\"id\": \"b\", \"op\": \"texture.blur\", \"in\": [\"b\"], "
+                   "\"params\": {\"radius\": [1, 2, 3]}}]}");
   EXPECT_EQ(first_error(*bad).pointer, "/ops/0/params/radius");
 }
 
