@@ -1,9 +1,9 @@
-#!/bin/sh
+#!/bin/bash
 # kiln's one entry point for newcomers and CI:
 #   ./build.sh bake   install what is missing, build, bake assets/demo into out/
 #   ./build.sh test   install what is missing, build, run every test
 #   ./build.sh build  install what is missing and build only
-set -eu
+set -euo pipefail
 cd "$(dirname "$0")"
 BUILD_DIR=${BUILD_DIR:-build}
 JOBS=${JOBS:-$(nproc)}
@@ -36,8 +36,11 @@ case "${1:-}" in
   test)
     build
     npm ci --prefix tests/tools --no-audit --no-fund --loglevel=error
-    ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS"
+    ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS" | tee "$BUILD_DIR/ctest.log"
     fuzz
+    # One closing line for the whole run: ctest's tests plus the fuzz run.
+    total=$(sed -n 's/.*tests failed out of \([0-9]*\).*/\1/p' "$BUILD_DIR/ctest.log" | tail -n 1)
+    echo "tests: $((total + 1)) passed, 0 failed"
     ;;
   fuzz) deps; fuzz ;;
   *)

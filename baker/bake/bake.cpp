@@ -75,8 +75,10 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
   EvalOptions eo;
   eo.threads = opts.threads;
   if (opts.on_progress) {
-    eo.on_op_start = [&](size_t n) {
+    eo.on_op_start = [&](size_t n, size_t done, size_t total) {
       BakeProgress p;
+      p.done = done;
+      p.total = total;
       p.op_id = graph.nodes[n].id;
       p.op_name = graph.nodes[n].spec->name;
       opts.on_progress(p);

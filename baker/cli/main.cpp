@@ -110,10 +110,12 @@ int run_ops(bool json, bool markdown) {
   } else {
     for (const OpSpec* s : reg.all()) {
       std::string ins;
-      for (const InputSpec& in : s->inputs)
-        ins += (ins.empty() ? "" : ", ") + in.name + (in.variadic ? "..." : "") +
-               (in.optional ? "?" : "");
-      fmt::print("{:<22} ({}) -> {:<8} {}\n", s->name, ins, value_type_name(s->output), s->doc);
+      for (const InputSpec& in : s->inputs) {
+        if (!ins.empty()) ins += ", ";
+        ins += in.name + (in.variadic ? "..." : "") + (in.optional ? "?" : "");
+      }
+      fmt::print("{:<18} {:<8} {}\n{:<18} {:<8} inputs: {}\n", s->name, value_type_name(s->output),
+                 s->doc, "", "", ins.empty() ? "none" : ins);
     }
   }
   return kExitOk;

@@ -5,10 +5,8 @@
 namespace kiln {
 
 void ProgressPrinter::on_event(const BakeProgress& p) {
-  if (p.finished) {
-    done_ = p.done;
-    total_ = p.total;
-  }
+  done_ = p.done;
+  total_ = p.total;
   if (verbosity_ == Verbosity::Verbose && p.finished) {
     clear();
     fmt::print(stderr, "  [{}/{}] {} ({}) {:.1f} ms\n", p.done, p.total, p.op_id, p.op_name, p.ms);

@@ -120,7 +120,7 @@ class Run {
     const GraphNode& node = g_.nodes[n];
     if (opts_.on_op_start) {
       std::lock_guard lock(report_mutex_);
-      opts_.on_op_start(n);
+      opts_.on_op_start(n, done_, total_);
     }
     std::vector<Value> in;
     in.reserve(node.inputs.size());

@@ -26,8 +26,8 @@ struct EvalOptions {
   // Called after each op, from the thread that ran it (serialised by the
   // evaluator, so it may print). `done` counts finished ops of `total`.
   std::function<void(const OpRunStats&, size_t done, size_t total)> on_op_done;
-  // Called before each op starts (serialised).
-  std::function<void(size_t node)> on_op_start;
+  // Called before each op starts (serialised), with the counts so far.
+  std::function<void(size_t node, size_t done, size_t total)> on_op_start;
 };
 
 struct EvalError {

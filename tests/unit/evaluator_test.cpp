@@ -269,7 +269,7 @@ Traced run(const Graph& g, const std::vector<size_t>& roots, int threads) {
   Traced t;
   EvalOptions opts;
   opts.threads = threads;
-  opts.on_op_start = [&](size_t node) {
+  opts.on_op_start = [&](size_t node, size_t, size_t) {
     t.events.push_back({true, node});
     t.started.push_back(node);
   };
@@ -714,7 +714,9 @@ TEST_F(Evaluator, NoOpStartsAfterAnErrorOnOneThread) {
   size_t started_after_failure = 0;
   EvalOptions opts;
   opts.threads = 1;
-  opts.on_op_start = [&](size_t) { started_after_failure += tracker().failed ? 1 : 0; };
+  opts.on_op_start = [&](size_t, size_t, size_t) {
+    started_after_failure += tracker().failed ? 1 : 0;
+  };
   EvalResult r = evaluate(b->graph, b->nodes({"x3", "f", "y3"}), opts);
   ASSERT_EQ(r.errors.size(), 1u) << describe(r);
   EXPECT_EQ(r.errors[0].node, b->node("f"));
