@@ -1,36 +1,20 @@
 #include <memory>
+#include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "support/op_harness.h"
 
 namespace {
 
 using kiln::Material;
 using kiln::Texture;
-
-// Named inputs in the order given; `take` copies, as for a shared result.
-class NamedInputs : public kiln::InputSource {
- public:
-  void add(std::string name, std::shared_ptr<Texture> t, kiln::Hash128 h) {
-    names_.push_back(std::move(name));
-    values_.push_back(std::move(t));
-    hashes_.push_back(h);
-  }
-  size_t count() const override { return values_.size(); }
-  const kiln::Value& peek(size_t i) const override { return values_.at(i); }
-  kiln::Value take(size_t i) override { return kiln::clone_value(values_.at(i)); }
-  kiln::Hash128 hash(size_t i) const override { return hashes_.at(i); }
-  const std::string& name(size_t i) const override { return names_.at(i); }
-
- private:
-  std::vector<std::string> names_;
-  std::vector<kiln::Value> values_;
-  std::vector<kiln::Hash128> hashes_;
-};
+using kiln::test::TestInputs;
 
 const kiln::OpSpec& material_spec() {
   const kiln::OpSpec* spec = kiln::Registry::global().find("material");
@@ -38,14 +22,9 @@ const kiln::OpSpec& material_spec() {
   return *spec;
 }
 
-std::shared_ptr<Material> run_material(NamedInputs& inputs, const nlohmann::json& overrides,
+std::shared_ptr<Material> run_material(TestInputs& inputs, const nlohmann::json& overrides,
                                        const std::string& id = "mat") {
-  const kiln::OpSpec& spec = material_spec();
-  nlohmann::json params = nlohmann::json::object();
-  for (const kiln::ParamSpec& p : spec.params) params[p.name] = p.default_value;
-  params.update(overrides);
-  kiln::OpContext ctx(params, inputs, ".", id);
-  return std::get<std::shared_ptr<Material>>(spec.run(ctx));
+  return std::get<std::shared_ptr<Material>>(kiln::test::run_op("material", overrides, inputs, id));
 }
 
 TEST(MaterialOp, SpecDeclaresOptionalTextureInputs) {
@@ -71,7 +50,7 @@ TEST(MaterialOp, SpecDeclaresOptionalTextureInputs) {
 }
 
 TEST(MaterialOp, DefaultsAreGltfDefaultsWithNoTextures) {
-  NamedInputs none;
+  TestInputs none;
   auto m = run_material(none, nlohmann::json::object(), "plain");
   ASSERT_TRUE(m);
   EXPECT_EQ(m->name, "plain");
@@ -93,7 +72,7 @@ TEST(MaterialOp, BindsNamedTexturesAndFactors) {
   auto albedo = std::make_shared<Texture>(4, 4);
   auto normal = std::make_shared<Texture>(2, 2);
   auto emissive = std::make_shared<Texture>(1, 1);
-  NamedInputs inputs;
+  TestInputs inputs;
   inputs.add("base_color", albedo, {1, 11});
   inputs.add("normal", normal, {2, 22});
   inputs.add("emissive", emissive, {3, 33});
@@ -128,7 +107,7 @@ TEST(MaterialOp, BindsNamedTexturesAndFactors) {
 }
 
 TEST(MaterialOp, EverySlotCanBeBound) {
-  NamedInputs inputs;
+  TestInputs inputs;
   std::vector<std::shared_ptr<Texture>> textures;
   const char* slots[] = {"base_color", "metallic_roughness", "normal", "occlusion", "emissive"};
   for (uint64_t i = 0; i < 5; ++i) {

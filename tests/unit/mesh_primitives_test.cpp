@@ -3,36 +3,23 @@
 #include <memory>
 #include <set>
 #include <utility>
+#include <variant>
 
 #include <gtest/gtest.h>
 
 #include "baker/mesh/primitives.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "support/op_harness.h"
 
 namespace {
 
 using kiln::Mesh;
 
-class NoInputs : public kiln::InputSource {
- public:
-  size_t count() const override { return 0; }
-  const kiln::Value& peek(size_t) const override { std::abort(); }
-  kiln::Value take(size_t) override { std::abort(); }
-  kiln::Hash128 hash(size_t) const override { return {}; }
-  const std::string& name(size_t) const override { std::abort(); }
-};
-
-std::shared_ptr<Mesh> run_op(const char* name, const nlohmann::json& overrides) {
-  const kiln::OpSpec* spec = kiln::Registry::global().find(name);
-  EXPECT_NE(spec, nullptr) << name;
-  if (!spec) return nullptr;
-  nlohmann::json params = nlohmann::json::object();
-  for (const kiln::ParamSpec& p : spec->params) params[p.name] = p.default_value;
-  params.update(overrides);
-  NoInputs inputs;
-  kiln::OpContext ctx(params, inputs, ".", "prim");
-  return std::get<std::shared_ptr<Mesh>>(spec->run(ctx));
+// Runs primitive op `name` (no inputs) with its defaults updated by `overrides`.
+std::shared_ptr<Mesh> run_mesh_op(const char* name, const nlohmann::json& overrides) {
+  kiln::test::TestInputs none;
+  return std::get<std::shared_ptr<Mesh>>(kiln::test::run_op(name, overrides, none, "prim"));
 }
 
 // Counts each directed edge (corner to next corner) over all faces.
@@ -266,7 +253,7 @@ TEST(Sphere, VRunsFromTheNorthPole) {
 }
 
 TEST(PrimitiveOps, CubeThroughTheRegistry) {
-  auto m = run_op("mesh.cube", {{"size", {2, 2, 2}}, {"segments", 2}});
+  auto m = run_mesh_op("mesh.cube", {{"size", {2, 2, 2}}, {"segments", 2}});
   ASSERT_TRUE(m);
   EXPECT_EQ(m->vertex_count(), 26u);
   EXPECT_EQ(m->face_count(), 24u);
@@ -275,7 +262,7 @@ TEST(PrimitiveOps, CubeThroughTheRegistry) {
 }
 
 TEST(PrimitiveOps, SphereDefaults) {
-  auto m = run_op("mesh.sphere", nlohmann::json::object());
+  auto m = run_mesh_op("mesh.sphere", nlohmann::json::object());
   ASSERT_TRUE(m);
   EXPECT_EQ(m->vertex_count(), 2u + 15u * 32u);
   EXPECT_EQ(m->face_count(), 32u * 16u);

@@ -1,6 +1,8 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <utility>
+#include <variant>
 
 #include <gtest/gtest.h>
 
@@ -8,36 +10,19 @@
 #include "baker/mesh/transform.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "support/op_harness.h"
 
 namespace {
 
 using kiln::Mesh;
 
-// One bound mesh; `take` moves it out, as the evaluator does for a last consumer.
-class OneInput : public kiln::InputSource {
- public:
-  explicit OneInput(kiln::Value v) : value_(std::move(v)) {}
-  size_t count() const override { return 1; }
-  const kiln::Value& peek(size_t) const override { return value_; }
-  kiln::Value take(size_t) override { return std::move(value_); }
-  kiln::Hash128 hash(size_t) const override { return {3, 4}; }
-  const std::string& name(size_t) const override { return name_; }
-
- private:
-  std::string name_ = "in";
-  kiln::Value value_;
-};
-
+// Runs mesh.transform on `in` bound as its input "in" (hash {3, 4}). Pass the only handle to let
+// the op transform the mesh in place, as the evaluator does for a last consumer.
 std::shared_ptr<Mesh> run_transform(std::shared_ptr<Mesh> in, const nlohmann::json& overrides) {
-  const kiln::OpSpec* spec = kiln::Registry::global().find("mesh.transform");
-  EXPECT_NE(spec, nullptr);
-  if (!spec) return nullptr;
-  nlohmann::json params = nlohmann::json::object();
-  for (const kiln::ParamSpec& p : spec->params) params[p.name] = p.default_value;
-  params.update(overrides);
-  OneInput inputs(std::move(in));
-  kiln::OpContext ctx(params, inputs, ".", "xf");
-  return std::get<std::shared_ptr<Mesh>>(spec->run(ctx));
+  kiln::test::TestInputs inputs;
+  inputs.add("in", std::move(in), {3, 4});
+  return std::get<std::shared_ptr<Mesh>>(
+      kiln::test::run_op("mesh.transform", overrides, inputs, "xf"));
 }
 
 void expect_near(glm::vec3 a, glm::vec3 b, float eps = 1e-5f) {
@@ -178,8 +163,8 @@ TEST(TransformOp, SpecHasDefaultsRangesAndDocs) {
 TEST(TransformOp, TransformsInPlace) {
   auto in = std::make_shared<Mesh>(kiln::make_sphere(1.0f, 8, 4));
   const Mesh* address = in.get();
-  auto out =
-      run_transform(in, {{"scale", {-2, 2, 2}}, {"rotate", {0, 90, 0}}, {"translate", {0, 5, 0}}});
+  auto out = run_transform(
+      std::move(in), {{"scale", {-2, 2, 2}}, {"rotate", {0, 90, 0}}, {"translate", {0, 5, 0}}});
   ASSERT_TRUE(out);
   EXPECT_EQ(out.get(), address);
   expect_front_faces_outward(*out, {0, 5, 0});
@@ -189,7 +174,7 @@ TEST(TransformOp, TransformsInPlace) {
 TEST(TransformOp, ZeroScaleIsAnErrorOnTheScaleParameter) {
   auto in = std::make_shared<Mesh>(kiln::make_cube({1, 1, 1}, 1));
   try {
-    run_transform(in, {{"scale", {1, 0, 1}}});
+    run_transform(std::move(in), {{"scale", {1, 0, 1}}});
     FAIL() << "expected an OpError";
   } catch (const kiln::OpError& e) {
     EXPECT_EQ(e.param(), "scale");

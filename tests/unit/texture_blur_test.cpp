@@ -2,6 +2,7 @@
 #include <cstdint>
 #include <memory>
 #include <random>
+#include <variant>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -10,33 +11,13 @@
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 #include "baker/texture/blur.h"
+#include "support/op_harness.h"
 
 namespace {
 
 using kiln::BlurEdges;
 using kiln::BlurParams;
 using kiln::Texture;
-
-// One bound texture; `take` moves it out, as the evaluator does for a last consumer.
-class OneInput : public kiln::InputSource {
- public:
-  OneInput(std::string name, kiln::Value v) : name_(std::move(name)), value_(std::move(v)) {}
-  size_t count() const override { return 1; }
-  const kiln::Value& peek(size_t) const override { return value_; }
-  kiln::Value take(size_t) override { return std::move(value_); }
-  kiln::Hash128 hash(size_t) const override { return {1, 2}; }
-  const std::string& name(size_t) const override { return name_; }
-
- private:
-  std::string name_;
-  kiln::Value value_;
-};
-
-nlohmann::json defaults(const kiln::OpSpec& spec) {
-  nlohmann::json j = nlohmann::json::object();
-  for (const kiln::ParamSpec& p : spec.params) j[p.name] = p.default_value;
-  return j;
-}
 
 Texture random_texture(int w, int h, uint32_t seed) {
   Texture t(w, h);
@@ -212,13 +193,11 @@ TEST(BlurOp, BlursInPlaceThroughTheRegistry) {
   const Texture original = random_texture(24, 16, 9);
   auto input = std::make_shared<Texture>(original);
   const Texture* address = input.get();
-  nlohmann::json params = defaults(*spec);
-  params["radius"] = {1.5, 2.0};
-  params["edges"] = "clamp";
-  OneInput inputs("in", input);
+  kiln::test::TestInputs inputs;
+  inputs.add("in", input, {1, 2});
   input.reset();
-  kiln::OpContext ctx(params, inputs, ".", "blur");
-  auto out = std::get<std::shared_ptr<Texture>>(spec->run(ctx));
+  auto out = std::get<std::shared_ptr<Texture>>(kiln::test::run_op(
+      "texture.blur", {{"radius", {1.5, 2.0}}, {"edges", "clamp"}}, inputs, "blur"));
   EXPECT_EQ(out.get(), address);
   EXPECT_EQ(out->rgba, blurred(original, 1.5f, 2.0f, 3, BlurEdges::clamp).rgba);
 }

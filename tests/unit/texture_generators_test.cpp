@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <variant>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -9,6 +10,7 @@
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 #include "baker/texture/perlin.h"
+#include "support/op_harness.h"
 
 namespace {
 
@@ -16,31 +18,10 @@ using kiln::PerlinMode;
 using kiln::PerlinParams;
 using kiln::Texture;
 
-// Generators take no inputs.
-class NoInputs : public kiln::InputSource {
- public:
-  size_t count() const override { return 0; }
-  const kiln::Value& peek(size_t) const override { std::abort(); }
-  kiln::Value take(size_t) override { std::abort(); }
-  kiln::Hash128 hash(size_t) const override { return {}; }
-  const std::string& name(size_t) const override { std::abort(); }
-};
-
-nlohmann::json defaults(const kiln::OpSpec& spec) {
-  nlohmann::json j = nlohmann::json::object();
-  for (const kiln::ParamSpec& p : spec.params) j[p.name] = p.default_value;
-  return j;
-}
-
-std::shared_ptr<Texture> run_op(const char* name, const nlohmann::json& overrides) {
-  const kiln::OpSpec* spec = kiln::Registry::global().find(name);
-  EXPECT_NE(spec, nullptr) << name;
-  if (!spec) return nullptr;
-  nlohmann::json params = defaults(*spec);
-  params.update(overrides);
-  NoInputs inputs;
-  kiln::OpContext ctx(params, inputs, ".", "test_op");
-  return std::get<std::shared_ptr<Texture>>(spec->run(ctx));
+// Runs generator op `name` (generators take no inputs) with its defaults updated by `overrides`.
+std::shared_ptr<Texture> run_texture_op(const char* name, const nlohmann::json& overrides) {
+  kiln::test::TestInputs none;
+  return std::get<std::shared_ptr<Texture>>(kiln::test::run_op(name, overrides, none, "test_op"));
 }
 
 // Red channel of pixel (x, y) in [0, 1].
@@ -65,7 +46,8 @@ TEST(TextureOps, EveryParamHasDefaultRangeAndDoc) {
 }
 
 TEST(TextureFlat, FillsEveryPixelWithTheColour) {
-  auto tex = run_op("texture.flat", {{"width", 7}, {"height", 5}, {"color", {0.25, 0.5, 0.75, 1}}});
+  auto tex = run_texture_op("texture.flat",
+                            {{"width", 7}, {"height", 5}, {"color", {0.25, 0.5, 0.75, 1}}});
   ASSERT_TRUE(tex);
   EXPECT_EQ(tex->width, 7);
   EXPECT_EQ(tex->height, 5);
@@ -230,17 +212,17 @@ TEST(PerlinTexture, IndependentOfThreadCount) {
 }
 
 TEST(PerlinOp, MatchesTheCoreWithItsParameters) {
-  auto tex = run_op("texture.perlin", {{"width", 40},
-                                       {"height", 24},
-                                       {"frequency", 2},
-                                       {"octaves", 3},
-                                       {"persistence", 0.7},
-                                       {"seed", 99},
-                                       {"mode", "abs_sin"},
-                                       {"amplify", 1.5},
-                                       {"gamma", 0.8},
-                                       {"color_a", {0.1, 0.2, 0.3, 1.0}},
-                                       {"color_b", {0.9, 0.8, 0.7, 1.0}}});
+  auto tex = run_texture_op("texture.perlin", {{"width", 40},
+                                               {"height", 24},
+                                               {"frequency", 2},
+                                               {"octaves", 3},
+                                               {"persistence", 0.7},
+                                               {"seed", 99},
+                                               {"mode", "abs_sin"},
+                                               {"amplify", 1.5},
+                                               {"gamma", 0.8},
+                                               {"color_a", {0.1, 0.2, 0.3, 1.0}},
+                                               {"color_b", {0.9, 0.8, 0.7, 1.0}}});
   ASSERT_TRUE(tex);
   PerlinParams p;
   p.width = 40;
@@ -258,7 +240,7 @@ TEST(PerlinOp, MatchesTheCoreWithItsParameters) {
 }
 
 TEST(PerlinOp, DefaultsGiveA256SquareTexture) {
-  auto tex = run_op("texture.perlin", nlohmann::json::object());
+  auto tex = run_texture_op("texture.perlin", nlohmann::json::object());
   ASSERT_TRUE(tex);
   EXPECT_EQ(tex->width, 256);
   EXPECT_EQ(tex->height, 256);
