@@ -32,8 +32,11 @@ class Run {
     int threads = opts_.threads > 0 ? opts_.threads : tbb::this_task_arena::max_concurrency();
     tbb::task_arena arena(threads);
     arena.execute([&] {
+      // The sources are decided from the graph, not from the live counters:
+      // a task started here may already have made a consumer ready, and
+      // that consumer is started by its producer, not a second time here.
       for (size_t n = 0; n < g_.nodes.size(); ++n)
-        if (needed_[n] && pending_[n].load() == 0) tasks_.run([this, n] { run_node(n); });
+        if (needed_[n] && g_.nodes[n].inputs.empty()) tasks_.run([this, n] { run_node(n); });
       tasks_.wait();
     });
     return finish();
