@@ -1,5 +1,7 @@
 #include "packer/program_static.h"
 
+#include "baker/mesh/face_geometry.h"
+
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -34,27 +36,6 @@ VertexLayout static_layout() {
   return layout;
 }
 
-// The unit normal of face f by Newell's method, which is robust for
-// non-planar and non-convex polygons. Positions are taken relative to the
-// first corner to keep precision far from the origin. A face with no area
-// gets +Z, so shaders never normalise a zero vector.
-glm::vec3 newell_normal(const Mesh& mesh, size_t f) {
-  const uint32_t begin = mesh.face_begin[f];
-  const uint32_t end = mesh.face_begin[f + 1];
-  const glm::vec3 origin = mesh.positions[mesh.corner_vertex[begin]];
-  glm::vec3 n(0.0f);
-  for (uint32_t c = begin; c < end; ++c) {
-    glm::vec3 a = mesh.positions[mesh.corner_vertex[c]] - origin;
-    glm::vec3 b = mesh.positions[mesh.corner_vertex[c + 1 < end ? c + 1 : begin]] - origin;
-    n.x += (a.y - b.y) * (a.z + b.z);
-    n.y += (a.z - b.z) * (a.x + b.x);
-    n.z += (a.x - b.x) * (a.y + b.y);
-  }
-  float len = glm::length(n);
-  if (!(len > 0.0f) || !std::isfinite(len)) return glm::vec3(0.0f, 0.0f, 1.0f);
-  return n / len;
-}
-
 // Adding +0 turns -0 into +0, so that corners differing only in the sign of a
 // zero deduplicate (meshopt compares bytes).
 float canonical(float v) {
@@ -77,7 +58,7 @@ GeoBuffer build_slot(const Mesh& mesh, uint32_t slot, const std::vector<uint32_t
   for (uint32_t f : faces) {
     const uint32_t begin = mesh.face_begin[f];
     const uint32_t size = mesh.face_size(f);
-    const glm::vec3 n = flat ? newell_normal(mesh, f) : glm::vec3(0.0f);
+    const glm::vec3 n = flat ? face_normal(mesh, f) : glm::vec3(0.0f);
     for (uint32_t i = 1; i + 1 < size; ++i) {
       corners.push_back(make_vertex(mesh, begin, n));
       corners.push_back(make_vertex(mesh, begin + i, n));

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "baker/mesh/face_geometry.h"
 #include "baker/mesh/primitives.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
@@ -14,6 +15,8 @@
 
 namespace {
 
+using kiln::face_area_vector;
+using kiln::face_centroid;
 using kiln::Mesh;
 
 // Runs primitive op `name` (no inputs) with its defaults updated by `overrides`.
@@ -43,25 +46,6 @@ size_t expect_closed_oriented(const Mesh& m) {
     EXPECT_TRUE(twin != edges.end()) << "open edge " << e.first << "->" << e.second;
   }
   return edges.size() / 2;
-}
-
-glm::dvec3 face_centroid(const Mesh& m, size_t f) {
-  glm::dvec3 c(0.0);
-  for (uint32_t i = m.face_begin[f]; i < m.face_begin[f + 1]; ++i)
-    c += glm::dvec3(m.positions[m.corner_vertex[i]]);
-  return c / double(m.face_size(f));
-}
-
-// Newell's area vector: points to the side from which the face runs counter-clockwise.
-glm::dvec3 face_area_vector(const Mesh& m, size_t f) {
-  glm::dvec3 n(0.0);
-  const uint32_t b = m.face_begin[f], k = m.face_size(f);
-  for (uint32_t i = 0; i < k; ++i) {
-    const glm::dvec3 p(m.positions[m.corner_vertex[b + i]]);
-    const glm::dvec3 q(m.positions[m.corner_vertex[b + (i + 1) % k]]);
-    n += glm::cross(p, q);
-  }
-  return 0.5 * n;
 }
 
 // For convex shapes around the origin: each face runs CCW seen from outside and

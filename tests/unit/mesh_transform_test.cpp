@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "baker/mesh/face_geometry.h"
 #include "baker/mesh/primitives.h"
 #include "baker/mesh/transform.h"
 #include "baker/ops/op_context.h"
@@ -14,6 +15,8 @@
 
 namespace {
 
+using kiln::face_area_vector;
+using kiln::face_centroid;
 using kiln::Mesh;
 
 // Runs mesh.transform on `in` bound as its input "in" (hash {3, 4}). Pass the only handle to let
@@ -33,22 +36,6 @@ void expect_near(glm::vec3 a, glm::vec3 b, float eps = 1e-5f) {
 
 glm::vec3 apply(const glm::mat4& m, glm::vec3 p) {
   return glm::vec3(m * glm::vec4(p, 1.0f));
-}
-
-glm::dvec3 face_centroid(const Mesh& m, size_t f) {
-  glm::dvec3 c(0.0);
-  for (uint32_t i = m.face_begin[f]; i < m.face_begin[f + 1]; ++i)
-    c += glm::dvec3(m.positions[m.corner_vertex[i]]);
-  return c / double(m.face_size(f));
-}
-
-glm::dvec3 face_area_vector(const Mesh& m, size_t f) {
-  glm::dvec3 n(0.0);
-  const uint32_t b = m.face_begin[f], k = m.face_size(f);
-  for (uint32_t i = 0; i < k; ++i)
-    n += glm::cross(glm::dvec3(m.positions[m.corner_vertex[b + i]]),
-                    glm::dvec3(m.positions[m.corner_vertex[b + (i + 1) % k]]));
-  return 0.5 * n;
 }
 
 // For a convex mesh around `center`: faces CCW from outside, unit normals outward.
