@@ -57,3 +57,10 @@ target_compile_definitions(kiln_e2e_tests PRIVATE
 gtest_discover_tests(kiln_e2e_tests DISCOVERY_TIMEOUT 120)
 endif()
 
+
+# A missing dependency stops the configure step naming the Debian package.
+add_test(NAME cmake_names_missing_debian_package
+  COMMAND ${CMAKE_COMMAND} -S ${PROJECT_SOURCE_DIR} -B ${CMAKE_CURRENT_BINARY_DIR}/missing-dep-config
+    -G ${CMAKE_GENERATOR} -DKILN_BUILD_TESTS=OFF -DCMAKE_DISABLE_FIND_PACKAGE_zstd=ON)
+set_tests_properties(cmake_names_missing_debian_package PROPERTIES
+  PASS_REGULAR_EXPRESSION "zstd not found\\.[ \n]+Install the Debian package: apt-get install[ \n]+libzstd-dev")
