@@ -53,7 +53,8 @@ add_dependencies(kiln_e2e_tests kiln)
 target_compile_definitions(kiln_e2e_tests PRIVATE
   KILN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KILN_BINARY="$<TARGET_FILE:kiln>"
   KILN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
-  KILN_NODE="${KILN_NODE_EXECUTABLE}" KILN_VALIDATE_GLTF="${KILN_VALIDATE_GLTF}")
+  KILN_NODE="${KILN_NODE_EXECUTABLE}" KILN_VALIDATE_GLTF="${KILN_VALIDATE_GLTF}"
+  KILN_VALIDATE_SCHEMA="${CMAKE_CURRENT_SOURCE_DIR}/tools/validate-schema.mjs")
 gtest_discover_tests(kiln_e2e_tests DISCOVERY_TIMEOUT 120)
 endif()
 

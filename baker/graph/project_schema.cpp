@@ -40,10 +40,12 @@ json param_schema(const ParamSpec& p) {
     case ParamType::Vec2:
     case ParamType::Vec3: {
       int n = p.type == ParamType::Vec2 ? 2 : 3;
-      s = {{"type", "array"},
-           {"items", number_schema(p, "number")},
-           {"minItems", n},
-           {"maxItems", n}};
+      // One number stands for every component, as the project reader allows.
+      json array{{"type", "array"},
+                 {"items", number_schema(p, "number")},
+                 {"minItems", n},
+                 {"maxItems", n}};
+      s = {{"oneOf", {number_schema(p, "number"), array}}};
       break;
     }
     case ParamType::Color:

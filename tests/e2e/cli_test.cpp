@@ -367,3 +367,41 @@ TEST(Cli, OperatorReferenceInDocsIsCurrent) {
 }
 
 }  // namespace
+
+namespace {
+
+// The schema is checked by an independent JSON Schema validator (Ajv): it
+// must accept every sample project and reject the classes of mistakes the
+// reader rejects.
+TEST(Cli, SchemaAcceptsEverySampleAndRejectsMistakes) {
+  kiln::test::TempDir dir;
+  RunResult s = kiln({"schema"});
+  ASSERT_EQ(s.code, 0);
+  fs::path schema = dir.write("schema.json", s.out);
+  std::string cmd = quote(KILN_NODE) + " " + quote(KILN_VALIDATE_SCHEMA) + " " + quote(schema);
+  std::string all = cmd;
+  for (const fs::path& p : asset_projects()) {
+    all += ' ';
+    all += quote(p);
+  }
+  RunResult ok = run_command(all);
+  EXPECT_EQ(ok.code, 0) << ok.out << ok.err;
+  const std::string head = R"({"kiln": 1, "name": "p", "ops": [)";
+  const std::vector<std::string> bad = {
+      head + R"({"id": "n", "op": "texture.perlin", "params": {"octavs": 3}}]})",
+      head + R"({"id": "n", "op": "texture.perlin", "params": {"octaves": "4"}}]})",
+      head + R"({"id": "n", "op": "texture.perlin", "params": {"octaves": 99}}]})",
+      head + R"({"id": "n", "op": "texture.perlin", "params": {"mode": "ab"}}]})",
+      head + R"({"id": "n", "op": "texture.perlni"}]})",
+      head + R"({"id": "n", "op": "texture.flat", "colour": 1}]})",
+      head + R"({"id": "b", "op": "texture.blur", "params": {"radius": [1, 2, 3]}}]})",
+      R"({"kiln": 2, "name": "p"})",
+  };
+  for (size_t i = 0; i < bad.size(); ++i) {
+    fs::path p = dir.write("bad" + std::to_string(i) + ".kiln.json", bad[i]);
+    RunResult r = run_command(cmd + " " + quote(p));
+    EXPECT_EQ(r.code, 1) << bad[i] << "\n" << r.out << r.err;
+  }
+}
+
+}  // namespace
