@@ -17,7 +17,8 @@ endforeach()
 file(GLOB KILN_BENCH_SOURCES CONFIGURE_DEPENDS bench/*_bench.cpp)
 if(KILN_BENCH_SOURCES)
   add_executable(kiln_bench ${KILN_BENCH_SOURCES})
-  target_link_libraries(kiln_bench PRIVATE kiln_engine benchmark::benchmark benchmark::benchmark_main)
+  target_link_libraries(kiln_bench PRIVATE kiln_engine benchmark::benchmark GTest::gtest)
+  target_include_directories(kiln_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
 
 # glTF validation: write_sample_glb writes sample scenes through the GLB writer
