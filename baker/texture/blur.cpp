@@ -40,38 +40,48 @@ struct Line {
   int len = 0;
   int lanes = 0;
   std::vector<double> data;
-  std::vector<double> padded;  // data extended by the edge rule on both sides
+  std::vector<double> out;  // the pass's result, swapped with data afterwards
   std::vector<double> sum;
 };
 
-void pad_line(Line& line, int pad, BlurEdges edges) {
-  const size_t lanes = size_t(line.lanes);
-  line.padded.resize((size_t(line.len) + 2 * size_t(pad)) * lanes);
-  for (int i = -pad; i < line.len + pad; ++i) {
-    const double* src = &line.data[size_t(edge_index(i, line.len, edges)) * lanes];
-    std::copy(src, src + lanes, &line.padded[size_t(i + pad) * lanes]);
-  }
-}
-
-// One box filter over every lane, as a running sum: O(1) per sample.
+// One box filter over every lane, as a running sum: O(1) per sample. The edge
+// rule is applied only where the window leaves the line, so the interior
+// reads the samples directly.
 void box_pass(Line& line, const Box& box, BlurEdges edges) {
-  const int pad = box.n + 1;
   const size_t lanes = size_t(line.lanes);
-  pad_line(line, pad, edges);
-  auto at = [&](int i) { return &line.padded[size_t(i + pad) * lanes]; };
+  const int len = line.len;
+  const double* in = line.data.data();
+  line.out.resize(line.data.size());
+  double* out = line.out.data();
+  auto at = [&](int i) {
+    if (i < 0 || i >= len) i = edge_index(i, len, edges);
+    return in + size_t(i) * lanes;
+  };
   line.sum.assign(lanes, 0.0);
-  for (int i = -box.n; i <= box.n; ++i)
-    for (size_t k = 0; k < lanes; ++k) line.sum[k] += at(i)[k];
-  for (int x = 0; x < line.len; ++x) {
-    const double* outer_lo = at(x - box.n - 1);
-    const double* outer_hi = at(x + box.n + 1);
-    const double* leaving = at(x - box.n);
-    double* out = &line.data[size_t(x) * lanes];
-    for (size_t k = 0; k < lanes; ++k) {
-      out[k] = (line.sum[k] + box.frac * (outer_lo[k] + outer_hi[k])) * box.inv_weight;
-      line.sum[k] += outer_hi[k] - leaving[k];
-    }
+  double* sum = line.sum.data();
+  for (int i = -box.n; i <= box.n; ++i) {
+    const double* v = at(i);
+    for (size_t k = 0; k < lanes; ++k) sum[k] += v[k];
   }
+  const double frac = box.frac, inv = box.inv_weight;
+  auto step = [&](int x, const double* outer_lo, const double* outer_hi, const double* leaving) {
+    double* o = out + size_t(x) * lanes;
+    for (size_t k = 0; k < lanes; ++k) {
+      o[k] = (sum[k] + frac * (outer_lo[k] + outer_hi[k])) * inv;
+      sum[k] += outer_hi[k] - leaving[k];
+    }
+  };
+  // Interior: every tap of the window, and the next one, inside the line.
+  const int lo = std::min(len, box.n + 1);
+  const int hi = std::max(lo, len - box.n - 1);
+  for (int x = 0; x < lo; ++x) step(x, at(x - box.n - 1), at(x + box.n + 1), at(x - box.n));
+  for (int x = lo; x < hi; ++x) {
+    const double* base = in + size_t(x) * lanes;
+    const size_t reach = size_t(box.n + 1) * lanes;
+    step(x, base - reach, base + reach, base - reach + lanes);
+  }
+  for (int x = hi; x < len; ++x) step(x, at(x - box.n - 1), at(x + box.n + 1), at(x - box.n));
+  line.data.swap(line.out);
 }
 
 uint16_t round_unorm16(double v) {
