@@ -124,11 +124,14 @@ TEST(Cli, DemoBakeWritesPackPreviewsAndPngs) {
 
 TEST(Cli, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
   kiln::test::TempDir a, b, c;
-  ASSERT_EQ(kiln({"bake", kDemo.string(), "-o", a.path().string(), "-j", "1"}).code, 0);
-  ASSERT_EQ(kiln({"bake", kDemo.string(), "-o", b.path().string(), "-j", "2"}).code, 0);
-  ASSERT_EQ(kiln({"bake", kDemo.string(), "-o", c.path().string(), "-j", "2"}).code, 0);
+  const fs::path textures = fs::path(KILN_SOURCE_DIR) / "assets/textures/textures.kiln.json";
+  for (const fs::path& p : {kDemo, textures}) {
+    ASSERT_EQ(kiln({"bake", p.string(), "-o", a.path().string(), "-j", "1"}).code, 0);
+    ASSERT_EQ(kiln({"bake", p.string(), "-o", b.path().string(), "-j", "2"}).code, 0);
+    ASSERT_EQ(kiln({"bake", p.string(), "-o", c.path().string(), "-j", "2"}).code, 0);
+  }
   auto fa = files_in(a.path());
-  ASSERT_EQ(fa.size(), 4u);
+  ASSERT_EQ(fa.size(), 15u);
   for (const fs::path& f : fa) {
     std::string bytes = slurp(f);
     EXPECT_EQ(bytes, slurp(b.path() / f.filename()))
