@@ -31,6 +31,10 @@ const Golden kGoldens[] = {
     {"perlin_v1", "texture.perlin", R"({"seed": 5, "octaves": 5})", ""},
     {"perlin_abs_v1", "texture.perlin", R"({"seed": 9, "mode": "abs", "frequency": 2})", ""},
     {"blur_v1", "texture.blur", R"({"radius": [2.5, 1.0]})", "perlin_v1"},
+    {"cells_v1", "texture.cells", R"({"points": 12, "seed": 4, "mode": "f2_f1"})", ""},
+    {"bricks_v1", "texture.bricks", R"({"count_x": 3, "count_y": 6, "seed": 1})", ""},
+    {"normals_v1", "texture.normals", R"({"strength": 4})", "perlin_v1"},
+    {"twirl_v1", "texture.twirl", R"({"angle": 120})", "bricks_v1"},
 };
 
 fs::path golden_path(const std::string& name) {
