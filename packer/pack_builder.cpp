@@ -27,10 +27,11 @@ class TextureChunks {
   // Returns the chunk name, or null json for an unused slot.
   json add(const Texture* tex, const Hash128& hash, bool srgb) {
     if (!tex) return nullptr;
-    std::string name = "tex/" + hash.hex().substr(0, 16) + (srgb ? "-srgb" : "-linear");
+    std::string name = "tex/" + hash.hex().substr(0, 16);
+    name += srgb ? "-srgb" : "-linear";
+    name += storage_suffix(tex->storage);
     if (names_.emplace(name, chunks_.size()).second)
-      chunks_.push_back({name, ChunkKind::Texture, Codec::Zstd,
-                         encode_texture_rgba8(tex->rgba.data(), tex->width, tex->height, srgb)});
+      chunks_.push_back({name, ChunkKind::Texture, Codec::Zstd, encode_texture(*tex, srgb)});
     return name;
   }
   json add(const MaterialTexture& t, bool srgb) { return add(t.texture.get(), t.hash, srgb); }

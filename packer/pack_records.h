@@ -5,8 +5,10 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
+#include "baker/texture/texture.h"
 #include "formats/pack/pack_format.h"
 #include "packer/geobuffer.h"
 
@@ -26,6 +28,21 @@ GeoBuffer decode_geobuffer(std::span<const uint8_t> bytes);
 // its encoding kept. `srgb` selects RGBA8_SRGB (colour maps) or RGBA8_UNORM
 // (data maps). Throws PackError for sizes outside 1..kMaxTextureChunkSide.
 std::vector<uint8_t> encode_texture_rgba8(const uint16_t* rgba16, int w, int h, bool srgb);
+
+// The bytes of a Texture chunk stored as `tex.storage` says (texture_encode.cpp).
+// `srgb_role` says whether the slot holds colour: automatic storage then means
+// RGBA8_SRGB (else RGBA8_UNORM), and BC1/BC3 use their _SRGB ids. With mips,
+// every level of mip_chain (filtered in linear light for sRGB formats). BCn
+// blocks past the edge repeat the edge texels. Throws PackError for sizes
+// outside 1..kMaxTextureChunkSide.
+std::vector<uint8_t> encode_texture(const Texture& tex, bool srgb_role);
+
+// The pixel format encode_texture writes for `storage` in a slot of that role.
+PixelFormat stored_pixel_format(const TextureStorage& storage, bool srgb_role);
+
+// Distinguishes chunk names of one content stored in different ways: empty for
+// the default storage, else e.g. "-bc1", "-rgba16-mips".
+std::string storage_suffix(const TextureStorage& storage);
 
 // A Texture chunk, owning its pixel bytes.
 struct DecodedTexture {

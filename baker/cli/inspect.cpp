@@ -40,6 +40,18 @@ const char* pixel_format_name(PixelFormat f) {
       return "rgba8_unorm";
     case PixelFormat::RGBA16_UNORM:
       return "rgba16_unorm";
+    case PixelFormat::BC1_UNORM:
+      return "bc1_unorm";
+    case PixelFormat::BC1_SRGB:
+      return "bc1_srgb";
+    case PixelFormat::BC3_UNORM:
+      return "bc3_unorm";
+    case PixelFormat::BC3_SRGB:
+      return "bc3_srgb";
+    case PixelFormat::BC4_UNORM:
+      return "bc4_unorm";
+    case PixelFormat::BC5_UNORM:
+      return "bc5_unorm";
   }
   return "?";
 }

@@ -12,11 +12,22 @@ namespace kiln {
 // Largest width or height a texture may have; larger requests are errors.
 inline constexpr int kMaxTextureSide = 8192;
 
+// How packs store a texture. `automatic` keeps the default: RGBA8 sRGB for
+// colour slots, RGBA8 linear for data slots, one level.
+enum class StorageFormat { automatic, rgba8_srgb, rgba8_linear, rgba16, bc1, bc3, bc4, bc5 };
+
+struct TextureStorage {
+  StorageFormat format = StorageFormat::automatic;
+  bool mips = false;  // store a full box-filtered mip chain down to 1x1
+};
+
 struct Texture {
   int width = 0;
   int height = 0;
   // width * height * 4 channels, rows top to bottom, RGBA interleaved.
   std::vector<uint16_t> rgba;
+  // Set by texture.format; pixels do not depend on it.
+  TextureStorage storage;
 
   Texture() = default;
   // Allocates a width x height texture filled with zeros. Caller checks sizes.

@@ -109,14 +109,14 @@ uint32_t max_levels(uint32_t w, uint32_t h) {
 void check_tex_header(uint32_t w, uint32_t h, PixelFormat format, uint64_t levels) {
   if (w == 0 || h == 0 || w > kMaxTextureChunkSide || h > kMaxTextureChunkSide)
     tex_fail("size " + str(w) + "x" + str(h) + " is outside 1.." + str(kMaxTextureChunkSide));
-  if (pixel_format_size(format) == 0) tex_fail("unknown pixel format " + str(uint32_t(format)));
+  if (level_size(format, 1, 1) == 0) tex_fail("unknown pixel format " + str(uint32_t(format)));
   if (levels == 0 || levels > max_levels(w, h))
     tex_fail("mip count " + str(levels) + " is outside 1.." + str(max_levels(w, h)) + " for " +
              str(w) + "x" + str(h));
 }
 
 uint64_t expected_level_size(uint32_t w, uint32_t h, PixelFormat format, uint32_t level) {
-  return uint64_t(level_side(w, level)) * level_side(h, level) * pixel_format_size(format);
+  return level_size(format, level_side(w, level), level_side(h, level));
 }
 
 }  // namespace
@@ -165,8 +165,31 @@ uint32_t pixel_format_size(PixelFormat format) {
       return 4;
     case PixelFormat::RGBA16_UNORM:
       return 8;
+    default:
+      return 0;
   }
-  return 0;
+}
+
+// Bytes per 4x4 block of a block-compressed format (0 otherwise).
+static uint32_t block_size(PixelFormat format) {
+  switch (format) {
+    case PixelFormat::BC1_UNORM:
+    case PixelFormat::BC1_SRGB:
+    case PixelFormat::BC4_UNORM:
+      return 8;
+    case PixelFormat::BC3_UNORM:
+    case PixelFormat::BC3_SRGB:
+    case PixelFormat::BC5_UNORM:
+      return 16;
+    default:
+      return 0;
+  }
+}
+
+uint64_t level_size(PixelFormat format, uint32_t w, uint32_t h) {
+  if (uint32_t block = block_size(format))
+    return (uint64_t(w) + 3) / 4 * ((uint64_t(h) + 3) / 4) * block;
+  return uint64_t(w) * h * pixel_format_size(format);
 }
 
 std::vector<uint8_t> encode_geobuffer_chunk(const GeoBufferChunk& g) {

@@ -80,7 +80,11 @@ std::optional<AttributeSemantic> semantic_from_name(std::string_view name);
 // Bytes of one attribute value (0 for an unknown format).
 uint32_t attribute_format_size(AttributeFormat format);
 
-// Bytes per pixel (0 for an unknown format).
+// Bytes per pixel of an uncompressed format (0 for block-compressed or unknown).
 uint32_t pixel_format_size(PixelFormat format);
+
+// Bytes of one w x h level: w * h * pixel size uncompressed, ceil(w/4) *
+// ceil(h/4) blocks of 8 (BC1, BC4) or 16 (BC3, BC5) bytes; 0 for an unknown format.
+uint64_t level_size(PixelFormat format, uint32_t w, uint32_t h);
 
 }  // namespace kiln

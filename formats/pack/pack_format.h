@@ -56,6 +56,12 @@ enum class PixelFormat : uint32_t {
   RGBA8_SRGB = 1,    // 8 bits per channel, colour channels sRGB-encoded, alpha linear
   RGBA8_UNORM = 2,   // 8 bits per channel, linear
   RGBA16_UNORM = 3,  // 16 bits per channel, little-endian, linear
+  BC1_UNORM = 4,     // BC1 (DXT1) 4x4 blocks of 8 bytes, RGB, linear
+  BC1_SRGB = 5,      // BC1, colour sRGB-encoded
+  BC3_UNORM = 6,     // BC3 (DXT5) 4x4 blocks of 16 bytes, RGBA, linear
+  BC3_SRGB = 7,      // BC3, colour sRGB-encoded, alpha linear
+  BC4_UNORM = 8,     // BC4 4x4 blocks of 8 bytes, one channel (R)
+  BC5_UNORM = 9,     // BC5 4x4 blocks of 16 bytes, two channels (R, G)
 };
 
 // Every error found in a pack or in a chunk's bytes. Messages name the chunk
