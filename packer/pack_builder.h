@@ -27,7 +27,8 @@ struct PackTextureExport {
 };
 
 // Builds the chunk list of a pack (deterministic: the same exports give the
-// same chunks). Chunk names: "meta", "geo/<export>/<i>", "tex/<hash>-<srgb|linear>" plus storage_suffix.
+// same chunks). Chunk names: "meta", "geo/<export>/<i>", "tex/<hash>-<srgb|linear>" plus
+// storage_suffix.
 std::vector<PackChunkInput> assemble_pack(const std::string& project_name,
                                           const std::vector<PackMeshExport>& meshes,
                                           const std::vector<PackTextureExport>& textures);
