@@ -8,24 +8,13 @@
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
 
+#include "baker/texture/random.h"
+
 namespace kiln {
 namespace {
 
 constexpr int kRowGrain = 16;
 constexpr int kMaxGridSide = 512;
-
-// splitmix64: a fixed, portable sequence (std distributions differ between
-// standard libraries).
-struct SplitMix {
-  uint64_t state;
-  uint64_t next() {
-    uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-  double uniform() { return double(next() >> 11) * (1.0 / 9007199254740992.0); }
-};
 
 // Wellons' "lowbias32", for the per-cell random values.
 uint32_t mix32(uint32_t x) {

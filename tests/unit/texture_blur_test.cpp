@@ -12,6 +12,7 @@
 #include "baker/ops/registry.h"
 #include "baker/texture/blur.h"
 #include "support/op_harness.h"
+#include "support/texture_fixtures.h"
 
 namespace {
 
@@ -19,13 +20,7 @@ using kiln::BlurEdges;
 using kiln::BlurParams;
 using kiln::Texture;
 
-Texture random_texture(int w, int h, uint32_t seed) {
-  Texture t(w, h);
-  std::mt19937 rng(seed);
-  std::uniform_int_distribution<int> dist(0, 65535);
-  for (uint16_t& v : t.rgba) v = uint16_t(dist(rng));
-  return t;
-}
+using kiln::test::random_texture;
 
 Texture blurred(Texture t, float rx, float ry, int passes, BlurEdges edges) {
   kiln::blur_texture(t, BlurParams{rx, ry, passes, edges});

@@ -13,6 +13,7 @@
 #include "baker/ops/registry.h"
 #include "baker/texture/color_ops.h"
 #include "support/op_harness.h"
+#include "support/texture_fixtures.h"
 
 namespace {
 
@@ -21,13 +22,7 @@ using kiln::HscbParams;
 using kiln::LevelsParams;
 using kiln::Texture;
 
-Texture random_texture(int w, int h, uint32_t seed) {
-  Texture t(w, h);
-  std::mt19937 rng(seed);
-  std::uniform_int_distribution<int> dist(0, 65535);
-  for (uint16_t& v : t.rgba) v = uint16_t(dist(rng));
-  return t;
-}
+using kiln::test::random_texture;
 
 int max_abs_difference(const Texture& a, const Texture& b) {
   int d = 0;

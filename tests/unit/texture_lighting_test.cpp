@@ -14,18 +14,13 @@
 #include "baker/texture/normals.h"
 #include "baker/texture/sharpen.h"
 #include "support/op_harness.h"
+#include "support/texture_fixtures.h"
 
 namespace {
 
 using kiln::Texture;
 
-Texture random_texture(int w, int h, uint32_t seed) {
-  Texture t(w, h);
-  std::mt19937 rng(seed);
-  std::uniform_int_distribution<int> dist(0, 65535);
-  for (uint16_t& v : t.rgba) v = uint16_t(dist(rng));
-  return t;
-}
+using kiln::test::random_texture;
 
 Texture grey(int w, int h, uint16_t v) {
   Texture t(w, h);

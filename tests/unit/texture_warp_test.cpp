@@ -18,6 +18,7 @@
 #include "baker/texture/sample.h"
 #include "baker/texture/warp.h"
 #include "support/op_harness.h"
+#include "support/texture_fixtures.h"
 
 namespace {
 
@@ -28,13 +29,7 @@ using kiln::Texture;
 constexpr SampleEdges kEdges[] = {SampleEdges::wrap, SampleEdges::clamp};
 constexpr SampleFilter kFilters[] = {SampleFilter::nearest, SampleFilter::bilinear};
 
-Texture random_texture(int w, int h, uint32_t seed) {
-  Texture t(w, h);
-  std::mt19937 rng(seed);
-  std::uniform_int_distribution<int> dist(0, 65535);
-  for (uint16_t& v : t.rgba) v = uint16_t(dist(rng));
-  return t;
-}
+using kiln::test::random_texture;
 
 Texture constant_texture(int w, int h, uint16_t r, uint16_t g, uint16_t b, uint16_t a) {
   Texture t(w, h);
