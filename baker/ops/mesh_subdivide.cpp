@@ -1,0 +1,56 @@
+// Mesh subdivision: mesh.subdivide.
+#include <memory>
+#include <string>
+
+#include "baker/mesh/subdivide.h"
+#include "baker/ops/op_context.h"
+#include "baker/ops/registry.h"
+
+namespace kiln {
+namespace {
+
+Value run_subdivide(OpContext& ctx) {
+  SubdivideOptions o;
+  o.levels = ctx.param_int("levels");
+  o.boundary = ctx.param_string("boundary") == "edges" ? SubdivBoundary::edges_only
+                                                       : SubdivBoundary::edges_and_corners;
+  const std::string fvar = ctx.param_string("uv_linear");
+  static const char* const kFVar[] = {"none",          "corners",    "corners_plus1",
+                                      "corners_plus2", "boundaries", "all"};
+  for (int i = 0; i < 6; ++i)
+    if (fvar == kFVar[i]) o.fvar_linear = SubdivFVarLinear(i);
+  std::shared_ptr<const Mesh> in = ctx.share_as<Mesh>(0);
+  const size_t faces = subdivided_face_count(*in, o.levels);
+  if (faces > kMaxSubdivideFaces)
+    throw OpError("levels", std::to_string(o.levels) + " levels would make " +
+                                std::to_string(faces) + " faces, more than the cap of " +
+                                std::to_string(kMaxSubdivideFaces) + "; use fewer levels");
+  return std::make_shared<Mesh>(subdivide_catmull_clark(*in, o));
+}
+
+OpSpec subdivide_spec() {
+  OpSpec s;
+  s.name = "mesh.subdivide";
+  s.version = 1;
+  s.doc =
+      "Catmull-Clark subdivision (OpenSubdiv) with edge creases, face-varying UVs and colours, "
+      "smooth normals.";
+  s.inputs = {InputSpec{"in", ValueType::mesh}};
+  s.output = ValueType::mesh;
+  s.params = {
+      ParamSpec::Integer("levels", 1, 0, kMaxSubdivideLevels,
+                         "Subdivision steps; each turns an n-gon into n quads, a quad into 4."),
+      ParamSpec::Choice("boundary", {"edges", "edges_and_corners"}, "edges_and_corners",
+                        "Open boundaries: sharp edges only, or also pinned corners."),
+      ParamSpec::Choice(
+          "uv_linear", {"none", "corners", "corners_plus1", "corners_plus2", "boundaries", "all"},
+          "corners_plus1", "Where UVs and colours interpolate linearly (OpenSubdiv FVarLinear)."),
+  };
+  s.run = run_subdivide;
+  return s;
+}
+
+const OpRegistration subdivide_reg{subdivide_spec()};
+
+}  // namespace
+}  // namespace kiln
