@@ -1,0 +1,92 @@
+// Topology edits: mesh.crease, mesh.smooth, mesh.extrude.
+#include <memory>
+#include <string>
+
+#include "baker/mesh/crease.h"
+#include "baker/mesh/select.h"
+#include "baker/mesh/smooth.h"
+#include "baker/ops/op_context.h"
+#include "baker/ops/registry.h"
+
+namespace kiln {
+namespace {
+
+Value run_crease(OpContext& ctx) {
+  std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
+  const float weight = ctx.param_float("weight");
+  if (ctx.param_string("edges") == "selected")
+    crease_edges_by_mask(*mesh, selected_vertex_mask(*mesh), weight);
+  else
+    crease_edges_by_angle(*mesh, ctx.param_float("angle"), weight);
+  return mesh;
+}
+
+OpSpec crease_spec() {
+  OpSpec s;
+  s.name = "mesh.crease";
+  s.version = 1;
+  s.doc = "Sets the subdivision crease weight of selected edges or of edges sharper than an angle.";
+  s.inputs = {InputSpec{"in", ValueType::mesh}};
+  s.output = ValueType::mesh;
+  s.params = {
+      ParamSpec::Choice("edges", {"angle", "selected"}, "angle",
+                        "Edges between faces more than `angle` apart, or edges with both "
+                        "vertices selected."),
+      ParamSpec::Real("angle", 30.0, 0.0, 180.0,
+                      "Dihedral angle in degrees between face normals above which an edge is "
+                      "creased."),
+      ParamSpec::Real("weight", 10.0, 0.0, 10.0,
+                      "Crease weight: 0 removes the crease, 10 is infinitely sharp, between "
+                      "loses 1 per subdivision level."),
+  };
+  s.run = run_crease;
+  return s;
+}
+
+Value run_smooth(OpContext& ctx) {
+  std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
+  SmoothOptions o;
+  o.iterations = ctx.param_int("iterations");
+  o.lambda = ctx.param_float("lambda");
+  o.mu = ctx.param_string("method") == "taubin" ? ctx.param_float("mu") : 0.0f;
+  o.fix_boundary = ctx.param_string("boundary") == "fixed";
+  const bool only_selected = ctx.param_string("selection") == "selected";
+  if (only_selected && !has_selection(*mesh)) return mesh;
+  smooth_positions(*mesh, o, only_selected ? selected_vertex_mask(*mesh) : std::vector<uint8_t>{});
+  return mesh;
+}
+
+OpSpec smooth_spec() {
+  OpSpec s;
+  s.name = "mesh.smooth";
+  s.version = 1;
+  s.doc =
+      "Laplacian or Taubin smoothing of positions with uniform weights; normals recomputed "
+      "smooth.";
+  s.inputs = {InputSpec{"in", ValueType::mesh}};
+  s.output = ValueType::mesh;
+  s.params = {
+      ParamSpec::Choice("method", {"laplacian", "taubin"}, "taubin",
+                        "Laplacian shrinks as it smooths; Taubin follows each step with an "
+                        "inflating `mu` step."),
+      ParamSpec::Integer("iterations", 10, 0, kMaxSmoothIterations,
+                         "Smoothing steps (a lambda and a mu step each for Taubin)."),
+      ParamSpec::Real("lambda", 0.5, 0.0, 1.0,
+                      "Fraction of the way towards the neighbours' mean per step."),
+      ParamSpec::Real("mu", -0.53, -1.0, 0.0,
+                      "Taubin's inflating factor, below -lambda (-0.53 for lambda 0.5)."),
+      ParamSpec::Choice("boundary", {"fixed", "slide"}, "fixed",
+                        "Open boundary vertices stay put, or are smoothed along the boundary."),
+      ParamSpec::Choice("selection", {"all", "selected"}, "all",
+                        "Move every vertex, or only the selected ones (nothing when none is "
+                        "selected)."),
+  };
+  s.run = run_smooth;
+  return s;
+}
+
+const OpRegistration crease_reg{crease_spec()};
+const OpRegistration smooth_reg{smooth_spec()};
+
+}  // namespace
+}  // namespace kiln
