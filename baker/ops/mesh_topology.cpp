@@ -1,0 +1,77 @@
+// Topology ops: mesh.weld and mesh.normals.
+#include <memory>
+#include <string>
+
+#include "baker/mesh/adjacency.h"
+#include "baker/mesh/normals.h"
+#include "baker/mesh/weld.h"
+#include "baker/ops/op_context.h"
+#include "baker/ops/registry.h"
+
+namespace kiln {
+namespace {
+
+Value run_weld(OpContext& ctx) {
+  std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
+  weld_by_position(*mesh, ctx.param_float("epsilon"));
+  return mesh;
+}
+
+OpSpec weld_spec() {
+  OpSpec s;
+  s.name = "mesh.weld";
+  s.version = 1;
+  s.doc =
+      "Merges vertices closer than epsilon (0: identical positions) into the lowest-index one; "
+      "corner attributes keep their seams, collapsed faces are removed.";
+  s.inputs = {InputSpec{"in", ValueType::mesh}};
+  s.output = ValueType::mesh;
+  s.params = {
+      ParamSpec::Real("epsilon", 0.0, 0.0, 1000.0,
+                      "Merge distance; 0 merges only vertices at exactly the same position."),
+  };
+  s.run = run_weld;
+  return s;
+}
+
+Value run_normals(OpContext& ctx) {
+  std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
+  if (ctx.param_string("mode") == "flat") {
+    mesh->corner_normal = flat_corner_normals(*mesh);
+  } else {
+    NormalOptions options;
+    options.smoothing_angle_degrees = ctx.param_float("angle");
+    options.split_creases = ctx.param_bool("creases");
+    mesh->corner_normal = smooth_corner_normals(*mesh, build_adjacency(*mesh), options);
+  }
+  // Tangents are built on the normals; old ones would no longer be orthogonal.
+  mesh->corner_tangent.clear();
+  return mesh;
+}
+
+OpSpec normals_spec() {
+  OpSpec s;
+  s.name = "mesh.normals";
+  s.version = 1;
+  s.doc =
+      "Recomputes corner normals: flat, or angle-weighted and smooth across edges below the "
+      "smoothing angle; drops tangents.";
+  s.inputs = {InputSpec{"in", ValueType::mesh}};
+  s.output = ValueType::mesh;
+  s.params = {
+      ParamSpec::Choice("mode", {"smooth", "flat"}, "smooth",
+                        "flat: each face its own normal; smooth: shared across soft edges."),
+      ParamSpec::Real("angle", 30.0, 0.0, 180.0,
+                      "Smooth mode: edges whose faces meet at more than this many degrees stay "
+                      "hard; 180 smooths every edge."),
+      ParamSpec::Boolean("creases", true, "Smooth mode: creased edges (weight > 0) stay hard."),
+  };
+  s.run = run_normals;
+  return s;
+}
+
+const OpRegistration weld_reg{weld_spec()};
+const OpRegistration normals_reg{normals_spec()};
+
+}  // namespace
+}  // namespace kiln
