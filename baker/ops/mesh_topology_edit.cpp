@@ -3,6 +3,7 @@
 #include <string>
 
 #include "baker/mesh/crease.h"
+#include "baker/mesh/extrude.h"
 #include "baker/mesh/select.h"
 #include "baker/mesh/smooth.h"
 #include "baker/ops/op_context.h"
@@ -85,7 +86,52 @@ OpSpec smooth_spec() {
   return s;
 }
 
+Value run_extrude(OpContext& ctx) {
+  std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
+  ExtrudeOptions o;
+  o.distance = ctx.param_float("distance");
+  if (ctx.param_string("along") == "direction") {
+    o.direction = ctx.param_vec3("direction");
+    if (glm::length(o.direction) == 0.0f)
+      throw OpError("direction", "direction must not be zero when extruding along it");
+  }
+  o.segments = ctx.param_int("segments");
+  o.inset = ctx.param_float("inset");
+  o.scale = ctx.param_float("scale");
+  const std::vector<uint8_t> faces = selected_face_mask(*mesh);
+  extrude_faces(*mesh, faces, o);
+  return mesh;
+}
+
+OpSpec extrude_spec() {
+  OpSpec s;
+  s.name = "mesh.extrude";
+  s.version = 1;
+  s.doc =
+      "Extrudes the selected faces, adjacent ones together as regions, adding side walls on the "
+      "region borders.";
+  s.inputs = {InputSpec{"in", ValueType::mesh}};
+  s.output = ValueType::mesh;
+  s.params = {
+      ParamSpec::Real("distance", 0.25, -10000.0, 10000.0,
+                      "How far the cap moves; negative pushes it in."),
+      ParamSpec::Choice("along", {"normal", "direction"}, "normal",
+                        "Each region along its average normal, or all along `direction`."),
+      ParamSpec::Vector3("direction", glm::vec3(0.0f, 1.0f, 0.0f), -1.0, 1.0,
+                         "Extrusion direction when `along` is direction (normalised)."),
+      ParamSpec::Integer("segments", 1, 1, kMaxExtrudeSegments, "Rings of side quads."),
+      ParamSpec::Real("inset", 0.0, 0.0, 0.99,
+                      "Fraction by which the cap first shrinks towards its centre in place, "
+                      "adding one ring."),
+      ParamSpec::Real("scale", 1.0, 0.0, 100.0,
+                      "The cap's size at the end of the extrusion, about its centre."),
+  };
+  s.run = run_extrude;
+  return s;
+}
+
 const OpRegistration crease_reg{crease_spec()};
+const OpRegistration extrude_reg{extrude_spec()};
 const OpRegistration smooth_reg{smooth_spec()};
 
 }  // namespace
