@@ -14,6 +14,8 @@ file(GLOB KILN_OP_SOURCES CONFIGURE_DEPENDS ops/texture_*.cpp ops/mesh_*.cpp ops
   ops/bake_*.cpp)
 add_library(kiln_ops OBJECT ${KILN_OP_SOURCES})
 target_link_libraries(kiln_ops PUBLIC kiln_core kiln_image)
+# mesh.import reads glTF and OBJ files.
+target_link_libraries(kiln_ops PUBLIC kiln_gltf kiln_obj)
 
 # The bake pipeline: project -> graph -> ops -> packer -> writers.
 file(GLOB KILN_BAKE_SOURCES CONFIGURE_DEPENDS bake/*.cpp)

@@ -20,3 +20,9 @@ target_link_libraries(kiln_image PUBLIC kiln_io OpenImageIO::OpenImageIO)
 file(GLOB KILN_GLTF_SOURCES CONFIGURE_DEPENDS gltf/*.cpp)
 add_library(kiln_gltf STATIC ${KILN_GLTF_SOURCES})
 target_link_libraries(kiln_gltf PUBLIC kiln_io glm::glm TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+
+# OBJ import: a small strict reader of our own (see obj/obj_reader.h).
+file(GLOB KILN_OBJ_SOURCES CONFIGURE_DEPENDS obj/*.cpp)
+add_library(kiln_obj STATIC ${KILN_OBJ_SOURCES})
+target_include_directories(kiln_obj PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(kiln_obj PUBLIC glm::glm)
