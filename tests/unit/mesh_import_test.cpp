@@ -1,8 +1,14 @@
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <initializer_list>
+#include <iterator>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <variant>
 #include <vector>
 
@@ -214,6 +220,45 @@ TEST(MeshImport, BrokenFilesAreErrorsSayingWhatAndWhere) {
   expect_import_error("overrun.gltf", {"POSITION", "accessor 0", "run past the end"});
   expect_import_error("sparse.gltf", {"accessor 0", "sparse accessors are not supported"});
   expect_import_error("Box.bin", {"unknown mesh format"});
+}
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(MeshImport, TruncatedAndCorruptedFilesThrowInsteadOfCrashing) {
+  // Every prefix of a real OBJ either parses or is a line-numbered error.
+  const std::string obj = file_bytes(data("torus.obj"));
+  for (size_t n = 0; n < obj.size(); n += 13) {
+    try {
+      kiln::parse_obj(std::string_view(obj).substr(0, n));
+    } catch (const std::runtime_error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("line ", 0), 0u) << e.what();
+    }
+  }
+  // Prefixes and byte flips of a real GLB are errors or valid scenes.
+  const std::string glb = file_bytes(data("Box.glb"));
+  const std::filesystem::path tmp =
+      std::filesystem::temp_directory_path() / ("kiln_import_test_" + std::to_string(getpid()));
+  std::filesystem::create_directories(tmp);
+  const std::filesystem::path path = tmp / "cut.glb";
+  auto try_read = [&](const std::string& bytes) {
+    std::ofstream(path, std::ios::binary) << bytes;
+    try {
+      const kiln::ImportedScene s = kiln::read_gltf(path);
+      for (const kiln::ImportedPrimitive& p : s.primitives)
+        for (uint32_t i : p.triangles) EXPECT_LT(i, p.positions.size());
+    } catch (const std::runtime_error&) {
+    }
+  };
+  for (size_t n = 0; n < glb.size(); n += 7) try_read(glb.substr(0, n));
+  for (size_t i = 0; i < glb.size(); i += 11) {
+    std::string flipped = glb;
+    flipped[i] = char(flipped[i] ^ 0x5a);
+    try_read(flipped);
+  }
+  std::filesystem::remove_all(tmp);
 }
 
 }  // namespace
