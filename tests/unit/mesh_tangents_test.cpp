@@ -1,0 +1,168 @@
+// MikkTSpace tangents: defining properties, and agreement with the reference
+// implementation (the `mikktspace` npm package, run through node).
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <numbers>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "baker/mesh/adjacency.h"
+#include "baker/mesh/mesh.h"
+#include "baker/mesh/normals.h"
+#include "baker/mesh/primitives.h"
+#include "baker/mesh/tangents.h"
+#include "support/temp_dir.h"
+
+namespace {
+
+using kiln::Mesh;
+
+// An n x n grid in XY with UVs from `uv_of(i, j)` and +Z normals.
+template <class UV>
+Mesh grid(int n, UV uv_of) {
+  Mesh m;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) m.positions.push_back({float(i), float(j), 0.0f});
+  auto at = [&](int i, int j) { return uint32_t(j * (n + 1) + i); };
+  const glm::vec3 z(0, 0, 1);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+      m.add_face({at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)}, {z, z, z, z},
+                 {uv_of(i, j), uv_of(i + 1, j), uv_of(i + 1, j + 1), uv_of(i, j + 1)});
+  return m;
+}
+
+// Splits every quad into triangles 0 1 2 and 0 2 3 (the reference only takes
+// what it is given, so both sides see the same triangles).
+Mesh triangulated(const Mesh& in) {
+  Mesh m;
+  m.positions = in.positions;
+  for (size_t f = 0; f < in.face_count(); ++f) {
+    const uint32_t b = in.face_begin[f], n = in.face_size(f);
+    for (uint32_t i = 1; i + 1 < n; ++i)
+      for (uint32_t c : {b, b + i, b + i + 1}) {
+        m.corner_vertex.push_back(in.corner_vertex[c]);
+        m.corner_normal.push_back(in.corner_normal[c]);
+        m.corner_uv0.push_back(in.corner_uv0[c]);
+      }
+  }
+  for (size_t t = 0; t < m.corner_vertex.size() / 3; ++t) {
+    m.face_begin.push_back(uint32_t(3 * (t + 1)));
+    m.face_material.push_back(0);
+  }
+  return m;
+}
+
+// A sheet twisted a quarter turn about X, with skewed UVs whose right part is
+// mirrored (u runs backwards there), and smooth normals.
+Mesh twisted_sheet() {
+  Mesh m = grid(12, [](int i, int j) {
+    const float u = float(i) / 12.0f, v = float(j) / 12.0f;
+    return glm::vec2((i <= 6 ? u : 1.0f - u) + 0.3f * v, v - 0.1f * u * u);
+  });
+  for (glm::vec3& p : m.positions) {
+    const float a = p.x / 12.0f * float(std::numbers::pi) / 2.0f;
+    const float y = p.y - 6.0f;
+    p = glm::vec3(p.x, y * std::cos(a), y * std::sin(a) + 0.05f * p.x * p.x);
+  }
+  kiln::NormalOptions o;
+  o.smoothing_angle_degrees = 180.0f;
+  m.corner_normal = kiln::smooth_corner_normals(m, kiln::build_adjacency(m), o);
+  return m;
+}
+
+TEST(MeshTangents, PlanarGridTangentsFollowPlusU) {
+  const Mesh m =
+      grid(4, [](int i, int j) { return glm::vec2(float(i) * 0.25f, float(j) * 0.25f); });
+  for (const glm::vec4& t : kiln::mikktspace_tangents(m)) {
+    EXPECT_NEAR(glm::length(glm::vec3(t) - glm::vec3(1, 0, 0)), 0.0f, 1e-6f);
+    EXPECT_EQ(t.w, 1.0f);
+  }
+}
+
+TEST(MeshTangents, MirroredUVsFlipTheSign) {
+  const Mesh m =
+      grid(4, [](int i, int j) { return glm::vec2(1.0f - float(i) * 0.25f, float(j) * 0.25f); });
+  for (const glm::vec4& t : kiln::mikktspace_tangents(m)) {
+    EXPECT_NEAR(glm::length(glm::vec3(t) - glm::vec3(-1, 0, 0)), 0.0f, 1e-6f);
+    // The bitangent cross(N, T) * w must still point along +v = +Y.
+    EXPECT_EQ(t.w, -1.0f);
+    EXPECT_GT((glm::cross(glm::vec3(0, 0, 1), glm::vec3(t)) * t.w).y, 0.99f);
+  }
+}
+
+TEST(MeshTangents, UnitAndOrthogonalToTheNormal) {
+  const Mesh m = twisted_sheet();
+  const std::vector<glm::vec4> t = kiln::mikktspace_tangents(m);
+  ASSERT_EQ(t.size(), m.corner_count());
+  for (size_t c = 0; c < t.size(); ++c) {
+    EXPECT_NEAR(glm::length(glm::vec3(t[c])), 1.0f, 1e-5f) << c;
+    EXPECT_NEAR(glm::dot(glm::vec3(t[c]), m.corner_normal[c]), 0.0f, 1e-5f) << c;
+    EXPECT_TRUE(t[c].w == 1.0f || t[c].w == -1.0f);
+  }
+}
+
+TEST(MeshTangents, RequiresNormalsAndUVs) {
+  Mesh m = grid(1, [](int i, int j) { return glm::vec2(float(i), float(j)); });
+  m.corner_uv0.clear();
+  EXPECT_THROW(kiln::mikktspace_tangents(m), std::invalid_argument);
+}
+
+// Runs the reference on m's triangles (unindexed, as glTF would carry them).
+std::vector<glm::vec4> reference_tangents(const Mesh& m, const std::string& name) {
+  kiln::test::TempDir dir;
+  nlohmann::json in{{"position", nlohmann::json::array()},
+                    {"normal", nlohmann::json::array()},
+                    {"uv", nlohmann::json::array()}};
+  for (size_t c = 0; c < m.corner_count(); ++c) {
+    const glm::vec3 p = m.positions[m.corner_vertex[c]], n = m.corner_normal[c];
+    const glm::vec2 t = m.corner_uv0[c];
+    for (float x : {p.x, p.y, p.z}) in["position"].push_back(x);
+    for (float x : {n.x, n.y, n.z}) in["normal"].push_back(x);
+    for (float x : {t.x, t.y}) in["uv"].push_back(x);
+  }
+  const auto in_path = dir.path() / (name + ".json"), out_path = dir.path() / (name + ".out.json");
+  std::ofstream(in_path) << in.dump();
+  const std::string cmd = std::string("'") + KILN_NODE + "' '" + KILN_MIKKTSPACE_REFERENCE + "' '" +
+                          in_path.string() + "' '" + out_path.string() + "'";
+  if (std::system(cmd.c_str()) != 0) {
+    ADD_FAILURE() << "reference failed (npm ci --prefix tests/tools installs it): " << cmd;
+    return {};
+  }
+  const nlohmann::json out = nlohmann::json::parse(std::ifstream(out_path));
+  std::vector<glm::vec4> t;
+  const auto& a = out.at("tangent");
+  for (size_t i = 0; i + 3 < a.size(); i += 4)
+    t.emplace_back(a[i].get<float>(), a[i + 1].get<float>(), a[i + 2].get<float>(),
+                   a[i + 3].get<float>());
+  return t;
+}
+
+void expect_matches_reference(const Mesh& m, const std::string& name) {
+  const std::vector<glm::vec4> mine = kiln::mikktspace_tangents(m);
+  const std::vector<glm::vec4> ref = reference_tangents(m, name);
+  ASSERT_EQ(ref.size(), mine.size());
+  double worst = 0.0;
+  for (size_t c = 0; c < mine.size(); ++c) {
+    const double cosine =
+        glm::dot(glm::normalize(glm::dvec3(mine[c])), glm::normalize(glm::dvec3(ref[c])));
+    const double degrees = std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / std::numbers::pi;
+    worst = std::max(worst, degrees);
+    EXPECT_LT(degrees, 0.1) << name << " corner " << c;
+    EXPECT_EQ(mine[c].w, ref[c].w) << name << " corner " << c;
+  }
+  ::testing::Test::RecordProperty(name + "_worst_degrees", std::to_string(worst));
+}
+
+TEST(MeshTangents, MatchesReferenceOnATriangulatedSphere) {
+  expect_matches_reference(triangulated(kiln::make_sphere(1.0f, 24, 12)), "sphere");
+}
+
+TEST(MeshTangents, MatchesReferenceOnATwistedMirroredSheet) {
+  expect_matches_reference(triangulated(twisted_sheet()), "twisted");
+}
+
+}  // namespace
