@@ -77,4 +77,11 @@ if(KILN_BUILD_TESTS)
   kiln_require(GTest_FOUND "libgtest-dev libgmock-dev" "GoogleTest")
   find_package(benchmark CONFIG QUIET)
   kiln_require(benchmark_FOUND libbenchmark-dev "Google Benchmark")
+  # Benchmarks only: the baseline the mesh core is measured against. Its
+  # config defines the imported target OpenMeshCore (headers + library).
+  find_package(OpenMesh CONFIG QUIET)
+  if(OpenMesh_FOUND AND TARGET OpenMeshCore)
+    set(OpenMesh_OK TRUE)
+  endif()
+  kiln_require(OpenMesh_OK libopenmesh-dev "OpenMesh")
 endif()

@@ -18,6 +18,8 @@ file(GLOB KILN_BENCH_SOURCES CONFIGURE_DEPENDS bench/*_bench.cpp)
 if(KILN_BENCH_SOURCES)
   add_executable(kiln_bench ${KILN_BENCH_SOURCES})
   target_link_libraries(kiln_bench PRIVATE kiln_engine benchmark::benchmark GTest::gtest)
+  # The mesh benchmarks measure against OpenMesh; nothing else links it.
+  target_link_libraries(kiln_bench PRIVATE OpenMeshCore)
   target_include_directories(kiln_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
 
@@ -43,6 +45,10 @@ else()
   message(FATAL_ERROR "kiln tests need Node.js for the Khronos glTF validator: apt-get install nodejs npm "
     "(or configure with -DKILN_BUILD_TESTS=OFF)")
 endif()
+
+# mesh_tangents_test compares with the reference MikkTSpace (npm `mikktspace`) through node.
+target_compile_definitions(mesh_tangents_test PRIVATE KILN_NODE="${KILN_NODE_EXECUTABLE}"
+  KILN_MIKKTSPACE_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/tools/mikktspace-reference.mjs")
 
 # End-to-end tests run the real `kiln` binary.
 file(GLOB KILN_E2E_TEST_SOURCES CONFIGURE_DEPENDS e2e/*_test.cpp)
