@@ -77,7 +77,7 @@ TEST(TrsMatrix, ScalesThenRotatesXYZThenTranslates) {
 }
 
 TEST(TransformMesh, MovesPositionsAndRotatesNormals) {
-  Mesh m = kiln::make_cube({1, 1, 1}, 1);
+  Mesh m = kiln::make_cube({1, 1, 1}, glm::ivec3(1));
   const glm::mat4 t = kiln::trs_matrix({1, 1, 1}, {30, 45, 60}, {5, -2, 1});
   Mesh moved = m;
   kiln::transform_mesh(moved, t);
@@ -100,7 +100,7 @@ TEST(TransformMesh, NonUniformScaleUsesTheInverseTranspose) {
 }
 
 TEST(TransformMesh, MirroringFlipsWindingAndKeepsNormalsOutward) {
-  const Mesh original = kiln::make_cube({1, 2, 3}, 2);
+  const Mesh original = kiln::make_cube({1, 2, 3}, glm::ivec3(2));
   for (glm::vec3 scale : {glm::vec3(-1, 1, 1), glm::vec3(1, -2, 1), glm::vec3(-1, -1, -1)}) {
     Mesh m = original;
     kiln::transform_mesh(m, kiln::trs_matrix(scale, {10, 20, 30}, {1, 2, 3}));
@@ -136,14 +136,16 @@ TEST(ReverseWinding, TwiceIsIdentity) {
 TEST(TransformOp, SpecHasDefaultsRangesAndDocs) {
   const kiln::OpSpec* spec = kiln::Registry::global().find("mesh.transform");
   ASSERT_NE(spec, nullptr);
-  EXPECT_EQ(spec->version, 1);
+  EXPECT_EQ(spec->version, 2);
   ASSERT_EQ(spec->inputs.size(), 1u);
   EXPECT_EQ(spec->inputs[0].name, "in");
   EXPECT_EQ(spec->inputs[0].type, kiln::ValueType::mesh);
   for (const kiln::ParamSpec& p : spec->params) {
     EXPECT_FALSE(p.default_value.is_null()) << p.name;
     EXPECT_FALSE(p.doc.empty()) << p.name;
-    EXPECT_TRUE(p.min && p.max) << p.name;
+    if (p.type == kiln::ParamType::Vec3) {
+      EXPECT_TRUE(p.min && p.max) << p.name;
+    }
   }
 }
 
@@ -159,13 +161,101 @@ TEST(TransformOp, TransformsInPlace) {
 }
 
 TEST(TransformOp, ZeroScaleIsAnErrorOnTheScaleParameter) {
-  auto in = std::make_shared<Mesh>(kiln::make_cube({1, 1, 1}, 1));
+  auto in = std::make_shared<Mesh>(kiln::make_cube({1, 1, 1}, glm::ivec3(1)));
   try {
     run_transform(std::move(in), {{"scale", {1, 0, 1}}});
     FAIL() << "expected an OpError";
   } catch (const kiln::OpError& e) {
     EXPECT_EQ(e.param(), "scale");
   }
+}
+
+TEST(ReverseWinding, CarriesEveryCornerAttribute) {
+  Mesh m = kiln::make_cube({1, 1, 1}, glm::ivec3(1));
+  const size_t n = m.corner_count();
+  m.corner_uv1.resize(n);
+  m.corner_color.resize(n);
+  m.corner_tangent.resize(n);
+  for (size_t c = 0; c < n; ++c) {
+    m.corner_uv1[c] = glm::vec2(float(c), 0);
+    m.corner_color[c] = glm::vec4(float(c));
+    m.corner_tangent[c] = glm::vec4(1, 0, 0, float(c));
+  }
+  const Mesh original = m;
+  kiln::reverse_winding(m);
+  for (size_t f = 0; f < m.face_count(); ++f) {
+    const uint32_t b = m.face_begin[f], e = m.face_begin[f + 1];
+    for (uint32_t i = b; i < e; ++i) {
+      const uint32_t j = b + e - 1 - i;
+      EXPECT_EQ(m.corner_uv1[i], original.corner_uv1[j]);
+      EXPECT_EQ(m.corner_color[i], original.corner_color[j]);
+      EXPECT_EQ(m.corner_tangent[i], original.corner_tangent[j]);
+    }
+  }
+}
+
+TEST(TransformMesh, TangentsRotateAndAMirrorFlipsTheirSign) {
+  Mesh m = kiln::make_cube({1, 1, 1}, glm::ivec3(1));
+  m.corner_tangent.assign(m.corner_count(), glm::vec4(1, 0, 0, 1));
+  Mesh rotated = m;
+  kiln::transform_mesh(rotated, kiln::trs_matrix({1, 1, 1}, {0, 0, 90}, {0, 0, 0}));
+  for (const glm::vec4& t : rotated.corner_tangent) {
+    expect_near(glm::vec3(t), {0, 1, 0});
+    EXPECT_EQ(t.w, 1.0f);
+  }
+  Mesh mirrored = m;
+  kiln::transform_mesh(mirrored, kiln::trs_matrix({-1, 1, 1}, {0, 0, 0}, {0, 0, 0}));
+  for (const glm::vec4& t : mirrored.corner_tangent) {
+    expect_near(glm::vec3(t), {-1, 0, 0});
+    EXPECT_EQ(t.w, -1.0f);
+  }
+}
+
+TEST(TransformOp, DefaultsLeaveTheMeshAsItIs) {
+  const Mesh sphere = kiln::make_sphere(1.0f, 8, 4);
+  auto out = run_transform(std::make_shared<Mesh>(sphere), nlohmann::json::object());
+  EXPECT_EQ(out->positions, sphere.positions);
+  EXPECT_EQ(out->corner_vertex, sphere.corner_vertex);
+  // Normals are renormalised, as they always were: equal up to rounding.
+  for (size_t c = 0; c < sphere.corner_count(); ++c)
+    expect_near(out->corner_normal[c], sphere.corner_normal[c], 1e-6f);
+}
+
+TEST(TransformOp, SelectedMovesOnlyTheSelectedVertices) {
+  Mesh cube = kiln::make_cube({2, 2, 2}, glm::ivec3(2));
+  cube.vertex_selected.assign(cube.vertex_count(), 0);
+  for (size_t v = 0; v < cube.vertex_count(); ++v)
+    cube.vertex_selected[v] = cube.positions[v].y > 0.5f;
+  auto out = run_transform(std::make_shared<Mesh>(cube),
+                           {{"translate", {0, 3, 0}}, {"selection", "selected"}});
+  for (size_t v = 0; v < cube.vertex_count(); ++v)
+    expect_near(out->positions[v],
+                cube.positions[v] + glm::vec3(0, cube.vertex_selected[v] ? 3.0f : 0.0f, 0));
+  EXPECT_EQ(out->corner_vertex, cube.corner_vertex);
+  // With nothing selected, nothing moves.
+  auto none = run_transform(std::make_shared<Mesh>(kiln::make_cube({2, 2, 2}, glm::ivec3(2))),
+                            {{"translate", {0, 3, 0}}, {"selection", "selected"}});
+  EXPECT_EQ(none->positions, kiln::make_cube({2, 2, 2}, glm::ivec3(2)).positions);
+}
+
+TEST(TransformOp, RotatesAndScalesAboutThePivot) {
+  const Mesh cube = kiln::make_cube({1, 1, 1}, glm::ivec3(1));
+  auto out =
+      run_transform(std::make_shared<Mesh>(cube),
+                    {{"rotate", {0, 0, 90}}, {"scale", {2, 2, 2}}, {"pivot", {0.5, 0.5, 0.5}}});
+  // The corner at the pivot stays; the others move about it.
+  for (size_t v = 0; v < cube.vertex_count(); ++v) {
+    const glm::vec3 d = cube.positions[v] - glm::vec3(0.5f);
+    expect_near(out->positions[v], glm::vec3(0.5f) + 2.0f * glm::vec3(-d.y, d.x, d.z));
+  }
+  // bounds_center: a cube moved away from the origin scales in place.
+  Mesh away = cube;
+  kiln::transform_mesh(away, kiln::trs_matrix({1, 1, 1}, {0, 0, 0}, {10, 0, 0}));
+  auto scaled = run_transform(std::make_shared<Mesh>(away),
+                              {{"scale", {3, 3, 3}}, {"pivot_mode", "bounds_center"}});
+  for (size_t v = 0; v < away.vertex_count(); ++v)
+    expect_near(scaled->positions[v],
+                glm::vec3(10, 0, 0) + 3.0f * (away.positions[v] - glm::vec3(10, 0, 0)));
 }
 
 }  // namespace
