@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "baker/mesh/compact.h"
 #include "baker/mesh/face_geometry.h"
 #include "baker/texture/random.h"
 
@@ -215,64 +216,14 @@ std::vector<uint8_t> shrink_vertices(const Mesh& mesh, const std::vector<uint8_t
   return complement(grow_vertices(mesh, complement(mask)));
 }
 
-namespace {
-
-// Keeps entries [b, e) of every kept face, in order.
-template <class T>
-void keep_ranges(std::vector<T>& v, const Mesh& old, const std::vector<uint8_t>& removed) {
-  if (v.empty()) return;
-  std::vector<T> out;
-  out.reserve(v.size());
-  for (size_t f = 0; f < old.face_count(); ++f)
-    if (!removed[f])
-      out.insert(out.end(), v.begin() + old.face_begin[f], v.begin() + old.face_begin[f + 1]);
-  v = std::move(out);
-}
-
-}  // namespace
-
 size_t delete_faces(Mesh& mesh, const std::vector<uint8_t>& face_mask) {
-  size_t removed = 0;
-  for (uint8_t m : face_mask) removed += m != 0;
-  if (removed == 0) return 0;
+  size_t selected = 0;
+  for (uint8_t m : face_mask) selected += m != 0;
+  if (selected == 0) return 0;
+  const size_t before = mesh.face_count();
+  compact_mesh(mesh, face_mask);
   clear_selection(mesh);
-
-  const Mesh& old = mesh;
-  std::vector<uint32_t> face_begin{0};
-  std::vector<uint32_t> material;
-  for (size_t f = 0; f < old.face_count(); ++f) {
-    if (face_mask[f]) continue;
-    face_begin.push_back(face_begin.back() + old.face_size(f));
-    material.push_back(old.face_material[f]);
-  }
-  keep_ranges(mesh.corner_normal, old, face_mask);
-  keep_ranges(mesh.corner_tangent, old, face_mask);
-  keep_ranges(mesh.corner_uv0, old, face_mask);
-  keep_ranges(mesh.corner_uv1, old, face_mask);
-  keep_ranges(mesh.corner_color, old, face_mask);
-  keep_ranges(mesh.corner_vertex, old, face_mask);  // last: the others read old face_begin
-  mesh.face_begin = std::move(face_begin);
-  mesh.face_material = std::move(material);
-
-  // Renumber the used vertices in their old order, so creases stay sorted with a < b.
-  constexpr uint32_t kUnused = ~0u;
-  std::vector<uint32_t> remap(mesh.vertex_count(), kUnused);
-  for (uint32_t v : mesh.corner_vertex) remap[v] = 0;
-  uint32_t next = 0;
-  std::vector<glm::vec3> positions;
-  for (size_t v = 0; v < remap.size(); ++v) {
-    if (remap[v] == kUnused) continue;
-    remap[v] = next++;
-    positions.push_back(mesh.positions[v]);
-  }
-  mesh.positions = std::move(positions);
-  for (uint32_t& v : mesh.corner_vertex) v = remap[v];
-  std::vector<EdgeCrease> creases;
-  for (const EdgeCrease& e : mesh.creases)
-    if (remap[e.a] != kUnused && remap[e.b] != kUnused)
-      creases.push_back({remap[e.a], remap[e.b], e.weight});
-  mesh.creases = std::move(creases);
-  return removed;
+  return before - mesh.face_count();
 }
 
 }  // namespace kiln

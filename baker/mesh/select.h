@@ -89,9 +89,10 @@ std::vector<uint8_t> grow_vertices(const Mesh& mesh, const std::vector<uint8_t>&
 std::vector<uint8_t> shrink_vertices(const Mesh& mesh, const std::vector<uint8_t>& mask);
 
 // Removes the faces whose mask entry is non-zero and the vertices no face uses
-// any more, keeping every attribute array and the creases in sync (creases on
-// removed vertices go), and clears the selection. Returns the number of faces
-// removed; when it is 0 the mesh is untouched.
+// any more through compact_mesh (which also drops degenerate faces), keeping
+// every attribute array and the creases in sync, and clears the selection.
+// Returns the number of faces removed; when no entry is set the mesh is
+// untouched.
 size_t delete_faces(Mesh& mesh, const std::vector<uint8_t>& face_mask);
 
 }  // namespace kiln
