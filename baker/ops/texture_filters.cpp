@@ -29,7 +29,7 @@ Value run_blur(OpContext& ctx) {
 OpSpec blur_spec() {
   OpSpec s;
   s.name = "texture.blur";
-  s.version = 1;
+  s.version = 2;
   s.doc = "Blurs a texture with iterated box filters (3 passes approximate a Gaussian).";
   s.inputs = {InputSpec{"in", ValueType::texture}};
   s.output = ValueType::texture;

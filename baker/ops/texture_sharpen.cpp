@@ -28,7 +28,7 @@ Value run_sharpen(OpContext& ctx) {
 OpSpec sharpen_spec() {
   OpSpec s;
   s.name = "texture.sharpen";
-  s.version = 1;
+  s.version = 2;
   s.doc = "Unsharp mask: adds the difference from a blurred copy to the colour channels.";
   s.inputs = {InputSpec{"in", ValueType::texture}};
   s.output = ValueType::texture;

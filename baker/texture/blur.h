@@ -20,8 +20,9 @@ struct BlurParams {
 
 // Blurs every channel in place, horizontally then vertically. A fractional
 // radius gives the two outermost taps a partial weight. The cost per pixel does
-// not depend on the radius; each axis is rounded to 16 bits once, after all its
-// passes. Radius 0 leaves an axis untouched. Radii must be >= 0, passes >= 1.
+// not depend on the radius. Passes carry 5 fractional bits; each axis is
+// rounded to 16 bits once, after all its passes. Radius 0 leaves an axis
+// untouched; radii above 256 are taken as 256. Radii must be >= 0, passes >= 1.
 void blur_texture(Texture& tex, const BlurParams& p);
 
 }  // namespace kiln

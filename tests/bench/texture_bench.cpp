@@ -4,9 +4,11 @@
 //
 //   build/tests/kiln_bench --benchmark_filter=Blur
 //
-// Counters: `MP/s` megapixels per second; `x_memcpy` the achieved bytes per
-// second of the op's minimal traffic divided by memcpy's in this run (1.0 =
-// as fast as copying the bytes it must read and write once per pass).
+// Counters: `MP/s` megapixels per second; `x_memcpy` the time memcpy (in this
+// run) takes to copy the image once per pass the op must make over it, divided
+// by the op's time. 1.0 = as fast as the memory-bandwidth bound; for blur (six
+// passes: three per axis) the target is 0.25, within 4x of that bound.
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <string>
@@ -74,15 +76,16 @@ void BM_BlurRadius(benchmark::State& state) {
   kiln::BlurParams p;
   p.radius_x = p.radius_y = float(state.range(0));
   p.passes = 3;
+  Texture t = src;
   for (auto _ : state) {
     state.PauseTiming();
-    Texture t = src;
+    std::copy(src.rgba.begin(), src.rgba.end(), t.rgba.begin());  // no fresh pages to fault in
     state.ResumeTiming();
     kiln::blur_texture(t, p);
     benchmark::DoNotOptimize(t.rgba.data());
   }
   // Each of the 3 passes per axis reads and writes the image once.
-  set_rates(state, src, 6.0 * 2.0 * double(src.bytes()));
+  set_rates(state, src, 6.0 * double(src.bytes()));
 }
 BENCHMARK(BM_BlurRadius)->Arg(1)->Arg(2)->Arg(4)->Arg(8)->Arg(16)->Arg(32)->Arg(64)->UseRealTime();
 
@@ -91,14 +94,15 @@ void BM_Blur2048_R16(benchmark::State& state) {
   kiln::BlurParams p;
   p.radius_x = p.radius_y = 16.0f;
   p.passes = 3;
+  Texture t = src;
   for (auto _ : state) {
     state.PauseTiming();
-    Texture t = src;
+    std::copy(src.rgba.begin(), src.rgba.end(), t.rgba.begin());  // no fresh pages to fault in
     state.ResumeTiming();
     kiln::blur_texture(t, p);
     benchmark::DoNotOptimize(t.rgba.data());
   }
-  set_rates(state, src, 6.0 * 2.0 * double(src.bytes()));
+  set_rates(state, src, 6.0 * double(src.bytes()));
 }
 BENCHMARK(BM_Blur2048_R16)->UseRealTime()->Unit(benchmark::kMillisecond);
 
@@ -116,7 +120,7 @@ void BM_OiioGaussian2048_R16(benchmark::State& state) {
     OIIO::ImageBuf v = OIIO::ImageBufAlgo::convolve(h, col);
     benchmark::DoNotOptimize(v.localpixels());
   }
-  set_rates(state, src, 6.0 * 2.0 * double(src.bytes()));
+  set_rates(state, src, 6.0 * double(src.bytes()));
 }
 BENCHMARK(BM_OiioGaussian2048_R16)->UseRealTime()->Unit(benchmark::kMillisecond);
 
@@ -146,7 +150,7 @@ void register_op_benchmarks() {
                                          kiln::test::run_op(spec->name, overrides, inputs);
                                      benchmark::DoNotOptimize(out);
                                    }
-                                   set_rates(state, src, 2.0 * double(src.bytes()));
+                                   set_rates(state, src, double(src.bytes()));
                                  })
         ->UseRealTime()
         ->Unit(benchmark::kMillisecond);

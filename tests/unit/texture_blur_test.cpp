@@ -171,7 +171,7 @@ TEST(Blur, IndependentOfThreadCount) {
 TEST(BlurOp, SpecHasDefaultsRangesAndDocs) {
   const kiln::OpSpec* spec = kiln::Registry::global().find("texture.blur");
   ASSERT_NE(spec, nullptr);
-  EXPECT_EQ(spec->version, 1);
+  EXPECT_EQ(spec->version, 2);
   ASSERT_EQ(spec->inputs.size(), 1u);
   EXPECT_EQ(spec->inputs[0].name, "in");
   EXPECT_EQ(spec->inputs[0].type, kiln::ValueType::texture);
