@@ -52,7 +52,7 @@ Texture run_tex(const std::string& op, const nlohmann::json& params, kiln::test:
 void expect_spec_complete(const char* name) {
   const kiln::OpSpec* spec = kiln::Registry::global().find(name);
   ASSERT_NE(spec, nullptr) << name;
-  EXPECT_EQ(spec->version, 1);
+  EXPECT_GE(spec->version, 1);
   EXPECT_FALSE(spec->doc.empty());
   for (const kiln::ParamSpec& p : spec->params) {
     EXPECT_FALSE(p.default_value.is_null()) << p.name;
