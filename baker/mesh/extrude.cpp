@@ -5,6 +5,7 @@
 #include <numeric>
 #include <utility>
 
+#include "baker/mesh/adjacency.h"
 #include "baker/mesh/face_geometry.h"
 #include "baker/mesh/select.h"
 
@@ -14,10 +15,6 @@ namespace {
 uint32_t find_root(std::vector<uint32_t>& parent, uint32_t x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
-}
-
-uint32_t next_in_face(const Mesh& m, uint32_t f, uint32_t c) {
-  return c + 1 == m.face_begin[f + 1] ? m.face_begin[f] : c + 1;
 }
 
 // What moves with one region: an affine map per ring.
@@ -32,45 +29,30 @@ struct Region {
 
 size_t extrude_faces(Mesh& mesh, const std::vector<uint8_t>& face_mask, const ExtrudeOptions& o) {
   const size_t nf = mesh.face_count();
-  std::vector<uint32_t> corner_face(mesh.corner_count());
-  for (uint32_t f = 0; f < nf; ++f)
-    for (uint32_t c = mesh.face_begin[f]; c < mesh.face_begin[f + 1]; ++c) corner_face[c] = f;
+  const Adjacency adj = build_adjacency(mesh);
+  const std::vector<uint32_t>& corner_face = adj.corner_face;
 
-  // Half-edges of selected faces grouped by undirected edge: pairs of
-  // selected faces on one edge join their regions; a half-edge alone is a
-  // region boundary.
-  struct Half {
-    uint32_t a, b, corner;
-  };
-  std::vector<Half> halves;
-  for (uint32_t f = 0; f < nf; ++f) {
-    if (!face_mask[f]) continue;
-    for (uint32_t c = mesh.face_begin[f]; c < mesh.face_begin[f + 1]; ++c) {
-      const uint32_t u = mesh.corner_vertex[c], v = mesh.corner_vertex[next_in_face(mesh, f, c)];
-      halves.push_back({std::min(u, v), std::max(u, v), c});
-    }
-  }
-  if (halves.empty()) return 0;
-  std::sort(halves.begin(), halves.end(), [](const Half& x, const Half& y) {
-    return x.a != y.a ? x.a < y.a : x.b != y.b ? x.b < y.b : x.corner < y.corner;
-  });
+  // A selected face's half-edge whose opposite is also selected joins the two
+  // faces' regions; one without a selected opposite (an unselected
+  // neighbour, an open or a non-manifold edge) is a region boundary.
   std::vector<uint32_t> parent(nf);
   std::iota(parent.begin(), parent.end(), 0u);
   std::vector<uint8_t> boundary(mesh.corner_count(), 0);
-  for (size_t i = 0; i < halves.size();) {
-    size_t j = i + 1;
-    while (j < halves.size() && halves[j].a == halves[i].a && halves[j].b == halves[i].b) ++j;
-    if (j - i == 1) {
-      boundary[halves[i].corner] = 1;
-    } else {
-      for (size_t k = i + 1; k < j; ++k) {
-        const uint32_t r1 = find_root(parent, corner_face[halves[i].corner]);
-        const uint32_t r2 = find_root(parent, corner_face[halves[k].corner]);
+  bool any = false;
+  for (uint32_t f = 0; f < nf; ++f) {
+    if (!face_mask[f]) continue;
+    any = true;
+    for (uint32_t c = mesh.face_begin[f]; c < mesh.face_begin[f + 1]; ++c) {
+      const uint32_t o = adj.opposite[c];
+      if (o == kInvalid || !face_mask[corner_face[o]]) {
+        boundary[c] = 1;
+      } else if (o < c) {
+        const uint32_t r1 = find_root(parent, f), r2 = find_root(parent, corner_face[o]);
         parent[std::max(r1, r2)] = std::min(r1, r2);
       }
     }
-    i = j;
   }
+  if (!any) return 0;
   // Region ids in order of their first face.
   std::vector<uint32_t> region_of(nf, UINT32_MAX);
   std::vector<Region> regions;
@@ -122,7 +104,7 @@ size_t extrude_faces(Mesh& mesh, const std::vector<uint8_t>& face_mask, const Ex
   for (uint32_t c = 0; c < mesh.corner_count(); ++c) {
     if (!boundary[c]) continue;
     const uint32_t f = corner_face[c];
-    for (uint32_t cc : {c, next_in_face(mesh, f, c)}) {
+    for (uint32_t cc : {c, next_corner(mesh, adj, c)}) {
       const uint32_t v = mesh.corner_vertex[cc];
       auto [it, inserted] = ring_base.try_emplace({v, region_of[f]}, 0);
       if (!inserted) continue;
@@ -156,7 +138,7 @@ size_t extrude_faces(Mesh& mesh, const std::vector<uint8_t>& face_mask, const Ex
   size_t walls = 0;
   for (uint32_t c = 0; c < boundary.size(); ++c) {
     if (!boundary[c]) continue;
-    const uint32_t f = corner_face[c], cn = next_in_face(mesh, f, c);
+    const uint32_t f = corner_face[c], cn = next_corner(mesh, adj, c);
     const uint32_t region = region_of[f];
     const uint32_t u0 = old_corner_vertex[c], v0 = old_corner_vertex[cn];
     const uint32_t ub = ring_base.at({u0, region}), vb = ring_base.at({v0, region});
@@ -188,13 +170,11 @@ size_t extrude_faces(Mesh& mesh, const std::vector<uint8_t>& face_mask, const Ex
   sync_selection_from_faces(mesh);
   // Creases survive only on edges that still exist.
   if (!mesh.creases.empty()) {
-    std::vector<std::pair<uint32_t, uint32_t>> edges;
-    for (uint32_t f = 0; f < mesh.face_count(); ++f)
-      for (uint32_t c = mesh.face_begin[f]; c < mesh.face_begin[f + 1]; ++c) {
-        const uint32_t u = mesh.corner_vertex[c], v = mesh.corner_vertex[next_in_face(mesh, f, c)];
-        edges.push_back({std::min(u, v), std::max(u, v)});
-      }
-    std::sort(edges.begin(), edges.end());
+    const Adjacency out = build_adjacency(mesh);
+    std::vector<std::pair<uint32_t, uint32_t>> edges(out.edge_count());
+    for (uint32_t e = 0; e < out.edge_count(); ++e)
+      edge_vertices(mesh, out, e, edges[e].first, edges[e].second);
+    // Sorted: adjacency numbers edges in (a, b) order.
     std::erase_if(mesh.creases, [&](const EdgeCrease& e) {
       return !std::binary_search(edges.begin(), edges.end(), std::pair{e.a, e.b});
     });

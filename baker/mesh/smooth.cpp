@@ -5,6 +5,10 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
+
+#include "baker/mesh/adjacency.h"
+#include "baker/mesh/normals.h"
 
 namespace kiln {
 namespace {
@@ -18,52 +22,35 @@ struct Neighbours {
 };
 
 Neighbours build_neighbours(const Mesh& mesh, bool boundary_only_for_boundary) {
-  // Every undirected edge with its use count.
-  std::vector<std::pair<uint32_t, uint32_t>> h;
-  h.reserve(mesh.corner_count());
-  for (size_t f = 0; f < mesh.face_count(); ++f) {
-    const uint32_t b = mesh.face_begin[f], n = mesh.face_size(f);
-    for (uint32_t i = 0; i < n; ++i) {
-      const uint32_t u = mesh.corner_vertex[b + i], v = mesh.corner_vertex[b + (i + 1) % n];
-      h.push_back({std::min(u, v), std::max(u, v)});
-    }
-  }
-  std::sort(h.begin(), h.end());
-  struct Edge {
-    uint32_t a, b;
-    bool boundary;
-  };
-  std::vector<Edge> edges;
-  for (size_t i = 0; i < h.size();) {
-    size_t j = i + 1;
-    while (j < h.size() && h[j] == h[i]) ++j;
-    edges.push_back({h[i].first, h[i].second, j - i == 1});
-    i = j;
-  }
-  const size_t nv = mesh.vertex_count();
+  const Adjacency adj = build_adjacency(mesh);
+  const size_t nv = mesh.vertex_count(), ne = adj.edge_count();
+  std::vector<uint32_t> ea(ne), eb(ne);
+  for (uint32_t e = 0; e < ne; ++e) edge_vertices(mesh, adj, e, ea[e], eb[e]);
+  auto is_boundary = [&](uint32_t e) { return adj.edge_uses[e] == 1; };
   Neighbours nb;
   nb.boundary.assign(nv, 0);
-  for (const Edge& e : edges)
-    if (e.boundary) nb.boundary[e.a] = nb.boundary[e.b] = 1;
+  for (uint32_t e = 0; e < ne; ++e)
+    if (is_boundary(e)) nb.boundary[ea[e]] = nb.boundary[eb[e]] = 1;
   // A boundary vertex only counts its boundary edges when it slides along
   // the boundary.
-  auto counts = [&](const Edge& e, uint32_t v) {
-    return !boundary_only_for_boundary || !nb.boundary[v] || e.boundary;
+  auto counts = [&](uint32_t e, uint32_t v) {
+    return !boundary_only_for_boundary || !nb.boundary[v] || is_boundary(e);
   };
   nb.begin.assign(nv + 1, 0);
-  for (const Edge& e : edges) {
-    if (counts(e, e.a)) ++nb.begin[e.a + 1];
-    if (counts(e, e.b)) ++nb.begin[e.b + 1];
+  for (uint32_t e = 0; e < ne; ++e) {
+    if (counts(e, ea[e])) ++nb.begin[ea[e] + 1];
+    if (counts(e, eb[e])) ++nb.begin[eb[e] + 1];
   }
   for (size_t v = 0; v < nv; ++v) nb.begin[v + 1] += nb.begin[v];
   nb.adj.resize(nb.begin[nv]);
+  // Edges come in (a, b) order: a vertex first meets its lower neighbours
+  // (as b, by ascending a), then its higher ones (as a, by ascending b), so
+  // every row fills sorted.
   std::vector<uint32_t> fill(nb.begin.begin(), nb.begin.end() - 1);
-  for (const Edge& e : edges) {
-    if (counts(e, e.a)) nb.adj[fill[e.a]++] = e.b;
-    if (counts(e, e.b)) nb.adj[fill[e.b]++] = e.a;
+  for (uint32_t e = 0; e < ne; ++e) {
+    if (counts(e, ea[e])) nb.adj[fill[ea[e]]++] = eb[e];
+    if (counts(e, eb[e])) nb.adj[fill[eb[e]]++] = ea[e];
   }
-  for (size_t v = 0; v < nv; ++v)
-    std::sort(nb.adj.begin() + nb.begin[v], nb.adj.begin() + nb.begin[v + 1]);
   return nb;
 }
 
@@ -108,7 +95,12 @@ void smooth_positions(Mesh& mesh, const SmoothOptions& o, const std::vector<uint
       std::swap(tmp, mesh.positions);
     }
   }
-  if (!mesh.corner_normal.empty()) smooth_corner_normals(mesh);
+  if (!mesh.corner_normal.empty()) {
+    NormalOptions n;
+    n.smoothing_angle_degrees = 180.0f;
+    n.split_creases = false;
+    mesh.corner_normal = smooth_corner_normals(mesh, build_adjacency(mesh), n);
+  }
 }
 
 void smooth_corner_normals(Mesh& m) {

@@ -28,7 +28,8 @@ constexpr int kMaxSmoothIterations = 1000;
 // previous iteration), so the result is independent of thread count. Only
 // vertices with a non-zero vertex_mask entry move (empty mask: all move);
 // unmasked ones still act as neighbours. Corner normals, when present, are
-// recomputed with smooth_corner_normals.
+// recomputed smooth across every edge (normals.h, smoothing angle 180, creases
+// not split): smoothing makes a surface smooth.
 void smooth_positions(Mesh& mesh, const SmoothOptions& options,
                       const std::vector<uint8_t>& vertex_mask = {});
 

@@ -25,7 +25,7 @@ Value run_crease(OpContext& ctx) {
 OpSpec crease_spec() {
   OpSpec s;
   s.name = "mesh.crease";
-  s.version = 1;
+  s.version = 2;
   s.doc = "Sets the subdivision crease weight of selected edges or of edges sharper than an angle.";
   s.inputs = {InputSpec{"in", ValueType::mesh}};
   s.output = ValueType::mesh;
@@ -60,7 +60,7 @@ Value run_smooth(OpContext& ctx) {
 OpSpec smooth_spec() {
   OpSpec s;
   s.name = "mesh.smooth";
-  s.version = 1;
+  s.version = 2;
   s.doc =
       "Laplacian or Taubin smoothing of positions with uniform weights; normals recomputed "
       "smooth.";
@@ -106,7 +106,7 @@ Value run_extrude(OpContext& ctx) {
 OpSpec extrude_spec() {
   OpSpec s;
   s.name = "mesh.extrude";
-  s.version = 1;
+  s.version = 2;
   s.doc =
       "Extrudes the selected faces, adjacent ones together as regions, adding side walls on the "
       "region borders.";

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "baker/mesh/adjacency.h"
 #include "baker/mesh/primitives.h"
 #include "baker/mesh/select.h"
 #include "baker/mesh/subdivide.h"
@@ -23,8 +24,15 @@ std::shared_ptr<Mesh> run_crease(const Mesh& in, const nlohmann::json& overrides
   return std::get<std::shared_ptr<Mesh>>(kiln::test::run_op("mesh.crease", overrides, inputs));
 }
 
+// Creases listed once per edge, a < b, in (a, b) order (the consistency check
+// covers that), and only on edges the mesh has.
 void expect_sorted_unique_edges(const Mesh& m) {
   EXPECT_EQ(kiln::mesh_consistency_error(m), "");
+  const kiln::Adjacency adj = kiln::build_adjacency(m);
+  const std::vector<float> w = kiln::edge_crease_weights(m, adj);
+  size_t listed = 0;
+  for (float x : w) listed += x > 0.0f;
+  EXPECT_EQ(listed, m.creases.size());
 }
 
 TEST(MeshCrease, EveryParamHasDefaultRangeAndDoc) {

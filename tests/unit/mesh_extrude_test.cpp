@@ -1,8 +1,6 @@
 #include "baker/mesh/extrude.h"
 
-#include <map>
 #include <memory>
-#include <utility>
 #include <variant>
 
 #include <gtest/gtest.h>
@@ -12,6 +10,7 @@
 #include "baker/mesh/select.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "support/mesh_fixtures.h"
 #include "support/op_harness.h"
 
 namespace {
@@ -22,26 +21,6 @@ std::shared_ptr<Mesh> run_extrude(const Mesh& in, const nlohmann::json& override
   kiln::test::TestInputs inputs;
   inputs.add("in", std::make_shared<Mesh>(in));
   return std::get<std::shared_ptr<Mesh>>(kiln::test::run_op("mesh.extrude", overrides, inputs));
-}
-
-// Closed and consistently oriented: every directed edge once, with its twin.
-void expect_closed_oriented(const Mesh& m) {
-  std::map<std::pair<uint32_t, uint32_t>, int> edges;
-  for (size_t f = 0; f < m.face_count(); ++f) {
-    const uint32_t b = m.face_begin[f], n = m.face_size(f);
-    for (uint32_t i = 0; i < n; ++i)
-      ++edges[{m.corner_vertex[b + i], m.corner_vertex[b + (i + 1) % n]}];
-  }
-  for (const auto& [e, count] : edges) {
-    EXPECT_EQ(count, 1) << e.first << "->" << e.second;
-    EXPECT_TRUE(edges.count({e.second, e.first})) << "open edge " << e.first << "->" << e.second;
-  }
-}
-
-// Convex around the origin: every face wound counter-clockwise from outside.
-void expect_faces_outward(const Mesh& m) {
-  for (size_t f = 0; f < m.face_count(); ++f)
-    EXPECT_GT(glm::dot(kiln::face_area_vector(m, f), kiln::face_centroid(m, f)), 0.0) << f;
 }
 
 Mesh cube_with_selected_faces(int segments, std::vector<uint32_t> faces) {
@@ -68,8 +47,8 @@ TEST(MeshExtrude, OneCubeFaceStaysClosedWithFourWallsPerSegment) {
     ASSERT_EQ(kiln::mesh_consistency_error(*out), "");
     EXPECT_EQ(out->face_count(), 6u + 4u * segments);
     EXPECT_EQ(out->vertex_count(), 8u + 4u * segments);
-    expect_closed_oriented(*out);
-    expect_faces_outward(*out);
+    EXPECT_TRUE(kiln::test::is_closed_manifold(*out));
+    kiln::test::expect_faces_outward(*out);
     // The cap moved by the distance along its normal.
     const glm::vec3 n = kiln::face_normal(cube, 0);
     for (uint32_t c = out->face_begin[0]; c < out->face_begin[1]; ++c) {
@@ -91,7 +70,7 @@ TEST(MeshExtrude, AdjacentFacesExtrudeAsOneRegion) {
   kiln::apply_selection(cube, kiln::SelectTarget::faces, mask, kiln::SelectCombine::replace);
   const auto out = run_extrude(cube, {{"distance", 0.2}});
   EXPECT_EQ(out->face_count(), cube.face_count() + 6);
-  expect_closed_oriented(*out);
+  EXPECT_TRUE(kiln::test::is_closed_manifold(*out));
   // A whole side of 4 faces: 8 border edges, the inner vertex moves without walls.
   mask.assign(cube.face_count(), 0);
   mask[0] = mask[1] = mask[2] = mask[3] = 1;
@@ -99,15 +78,15 @@ TEST(MeshExtrude, AdjacentFacesExtrudeAsOneRegion) {
   const auto side = run_extrude(cube, {{"distance", 0.2}});
   EXPECT_EQ(side->face_count(), cube.face_count() + 8);
   EXPECT_EQ(side->vertex_count(), cube.vertex_count() + 8);
-  expect_closed_oriented(*side);
-  expect_faces_outward(*side);
+  EXPECT_TRUE(kiln::test::is_closed_manifold(*side));
+  kiln::test::expect_faces_outward(*side);
 }
 
 TEST(MeshExtrude, SeparateRegionsMoveAlongTheirOwnNormals) {
   const Mesh cube = cube_with_selected_faces(1, {0, 1});  // +X and -X sides
   const auto out = run_extrude(cube, {{"distance", 1.0}});
   EXPECT_EQ(out->face_count(), 6u + 8u);
-  expect_closed_oriented(*out);
+  EXPECT_TRUE(kiln::test::is_closed_manifold(*out));
   float min_x = 0, max_x = 0;
   for (const glm::vec3& p : out->positions) {
     min_x = std::min(min_x, p.x);
@@ -125,7 +104,7 @@ TEST(MeshExtrude, DirectionInsetAndScaleShapeTheCap) {
                                       {"inset", 0.5},
                                       {"scale", 0.5}});
   EXPECT_EQ(out->face_count(), 6u + 8u);  // inset ring + one segment
-  expect_closed_oriented(*out);
+  EXPECT_TRUE(kiln::test::is_closed_manifold(*out));
   // Cap centre moved from (0.5, 0, 0) up by 2; half size from the inset,
   // half again from the scale.
   for (uint32_t c = out->face_begin[0]; c < out->face_begin[1]; ++c) {

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include "baker/mesh/adjacency.h"
+#include "baker/mesh/normals.h"
 #include "baker/mesh/primitives.h"
 #include "baker/mesh/select.h"
 #include "baker/mesh/transform.h"
@@ -146,6 +148,21 @@ TEST(MeshSmooth, SlidingBoundaryMovesAlongTheBoundaryOnly) {
   const auto fixed =
       run_smooth(grid, {{"boundary", "fixed"}, {"method", "laplacian"}, {"iterations", 1}});
   EXPECT_EQ(fixed->positions[mid], grid.positions[mid]);
+}
+
+TEST(MeshSmooth, NormalsAreTheCoreSmoothNormalsAcrossEveryEdge) {
+  // A cube has 90 degree edges: normals smooth across all of them, so each
+  // vertex gets one normal, the angle-weighted mean of its three sides.
+  const Mesh cube = kiln::make_cube(glm::vec3(1.0f), glm::ivec3(1));
+  const auto out = run_smooth(cube, {{"iterations", 1}, {"method", "laplacian"}});
+  kiln::NormalOptions o;
+  o.smoothing_angle_degrees = 180.0f;
+  o.split_creases = false;
+  EXPECT_EQ(out->corner_normal, kiln::smooth_corner_normals(*out, kiln::build_adjacency(*out), o));
+  for (uint32_t c = 0; c < out->corner_count(); ++c) {
+    const glm::vec3 dir = glm::normalize(out->positions[out->corner_vertex[c]]);
+    EXPECT_NEAR(glm::dot(out->corner_normal[c], dir), 1.0f, 1e-5f) << c;
+  }
 }
 
 TEST(MeshSmooth, SameOutputOnOneThreadAsOnMany) {
