@@ -1,7 +1,9 @@
-// Topology edits: mesh.crease, mesh.smooth, mesh.extrude.
+// Topology edits: mesh.crease, mesh.smooth, mesh.extrude, mesh.bevel.
 #include <memory>
 #include <string>
 
+#include "baker/mesh/adjacency.h"
+#include "baker/mesh/bevel.h"
 #include "baker/mesh/crease.h"
 #include "baker/mesh/extrude.h"
 #include "baker/mesh/select.h"
@@ -130,6 +132,55 @@ OpSpec extrude_spec() {
   return s;
 }
 
+Value run_bevel(OpContext& ctx) {
+  std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
+  BevelOptions o;
+  o.width = ctx.param_float("width");
+  o.segments = ctx.param_int("segments");
+  const Adjacency adj = build_adjacency(*mesh);
+  const std::vector<uint8_t> edges =
+      ctx.param_string("edges") == "selected"
+          ? edges_between_vertices(*mesh, adj, selected_vertex_mask(*mesh))
+          : edges_sharper_than(*mesh, adj, ctx.param_float("angle"));
+  try {
+    bevel_edges(*mesh, edges, o);
+  } catch (const BevelError& e) {
+    throw OpError(e.param(), e.what());
+  }
+  return mesh;
+}
+
+OpSpec bevel_spec() {
+  OpSpec s;
+  s.name = "mesh.bevel";
+  s.version = 1;
+  s.doc =
+      "Chamfers (1 segment) or rounds edges sharper than an angle or between selected vertices; "
+      "faces keep their planes, vertices with 3+ bevelled edges get a corner patch, and the new "
+      "faces end up selected. Bevelled edges need two faces and their vertices closed fans; a "
+      "width that overlaps along an edge, or more than two faces between two bevelled edges at a "
+      "vertex, is an error.";
+  s.inputs = {InputSpec{"in", ValueType::mesh}};
+  s.output = ValueType::mesh;
+  s.params = {
+      ParamSpec::Choice("edges", {"angle", "selected"}, "angle",
+                        "Edges between faces more than `angle` apart, or edges with both "
+                        "vertices selected (as mesh.crease)."),
+      ParamSpec::Real("angle", 30.0, 0.0, 180.0,
+                      "Dihedral angle in degrees between face normals above which an edge is "
+                      "bevelled."),
+      ParamSpec::Real("width", 0.1, 0.0, 10000.0,
+                      "Distance of the new edges from the bevelled edge within each face; 0 "
+                      "leaves the mesh unchanged, too wide for an edge is an error."),
+      ParamSpec::Integer("segments", 1, 1, kMaxBevelSegments,
+                         "Faces across each bevel: 1 is a flat chamfer, more follow a round "
+                         "profile."),
+  };
+  s.run = run_bevel;
+  return s;
+}
+
+const OpRegistration bevel_reg{bevel_spec()};
 const OpRegistration crease_reg{crease_spec()};
 const OpRegistration extrude_reg{extrude_spec()};
 const OpRegistration smooth_reg{smooth_spec()};
