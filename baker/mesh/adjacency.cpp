@@ -1,6 +1,9 @@
 #include "baker/mesh/adjacency.h"
 
 #include <algorithm>
+#include <atomic>
+#include <stdexcept>
+#include <string>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -9,110 +12,170 @@
 namespace kiln {
 namespace {
 
-// Buckets with more entries than this are sorted with std::sort; smaller ones
-// (the usual vertex valence) by insertion sort, which is faster there.
-constexpr uint32_t kInsertionSortMax = 16;
+// Buckets up to this size (the usual vertex valence and more) are sorted on
+// the stack as packed (upper vertex, corner) keys; bigger ones in place.
+constexpr uint32_t kStackBucket = 32;
+// Marks, in the sorted corner list, the first corner of each edge's run.
+constexpr uint32_t kRunStart = 0x80000000u;
 
 template <class F>
-void parallel_over(size_t n, size_t grain, F&& body) {
+void parallel_ranges(size_t n, size_t grain, F&& body) {
   tbb::parallel_for(
       tbb::blocked_range<size_t>(0, n, grain),
-      [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t i = r.begin(); i != r.end(); ++i) body(i);
-      },
+      [&](const tbb::blocked_range<size_t>& r) { body(r.begin(), r.end()); },
       tbb::static_partitioner());
 }
 
 }  // namespace
 
-Adjacency build_adjacency(const Mesh& mesh) {
+void build_adjacency(const Mesh& mesh, Adjacency& adj) {
   const size_t nv = mesh.vertex_count(), nf = mesh.face_count(), nc = mesh.corner_count();
-  Adjacency adj;
+  if (nc > kMaxAdjacencyCorners)
+    throw std::length_error("mesh has " + std::to_string(nc) +
+                            " corners, more than the adjacency cap of " +
+                            std::to_string(kMaxAdjacencyCorners));
   adj.built_vertices = nv;
   adj.built_faces = nf;
   adj.built_corners = nc;
-  adj.corner_face.resize(nc);
-  parallel_over(nf, 4096, [&](size_t f) {
-    for (uint32_t c = mesh.face_begin[f]; c < mesh.face_begin[f + 1]; ++c)
-      adj.corner_face[c] = uint32_t(f);
-  });
+  const uint32_t* cv = mesh.corner_vertex.data();
+  const uint32_t* fb = mesh.face_begin.data();
 
-  // Per corner: the other end of its half-edge.
-  std::vector<uint32_t> to(nc);
-  parallel_over(nf, 4096, [&](size_t f) {
-    const uint32_t b = mesh.face_begin[f], e = mesh.face_begin[f + 1];
-    for (uint32_t c = b; c + 1 < e; ++c) to[c] = mesh.corner_vertex[c + 1];
-    if (e > b) to[e - 1] = mesh.corner_vertex[b];
-  });
-
-  // Counting sort of half-edges by lower vertex; the scatter runs in corner
-  // order, so each bucket starts sorted by corner.
-  std::vector<uint32_t> bucket(nv + 1, 0);
-  for (size_t c = 0; c < nc; ++c) ++bucket[std::min(mesh.corner_vertex[c], to[c]) + 1];
-  for (size_t v = 0; v < nv; ++v) bucket[v + 1] += bucket[v];
-  std::vector<uint32_t> sorted(nc);
-  {
-    std::vector<uint32_t> fill(bucket.begin(), bucket.end() - 1);
-    for (size_t c = 0; c < nc; ++c)
-      sorted[fill[std::min(mesh.corner_vertex[c], to[c])]++] = uint32_t(c);
-  }
-  auto upper = [&](uint32_t c) { return std::max(mesh.corner_vertex[c], to[c]); };
-
-  // Sort each bucket by (upper vertex, corner) and count its edges.
-  std::vector<uint32_t> edge_begin(nv + 1, 0);
-  parallel_over(nv, 2048, [&](size_t v) {
-    uint32_t* first = sorted.data() + bucket[v];
-    uint32_t* last = sorted.data() + bucket[v + 1];
-    if (last - first <= kInsertionSortMax) {
-      for (uint32_t* i = first + 1; i < last; ++i) {
-        const uint32_t c = *i, key = upper(c);
-        uint32_t* j = i;
-        for (; j > first && upper(j[-1]) > key; --j) *j = j[-1];
-        *j = c;
-      }
-    } else {
-      std::sort(first, last, [&](uint32_t x, uint32_t y) {
-        const uint32_t ux = upper(x), uy = upper(y);
-        return ux != uy ? ux < uy : x < y;
-      });
-    }
-    uint32_t edges = 0;
-    for (uint32_t* i = first; i < last; ++i)
-      if (i == first || upper(i[-1]) != upper(*i)) ++edges;
-    edge_begin[v + 1] = edges;
-  });
-  for (size_t v = 0; v < nv; ++v) edge_begin[v + 1] += edge_begin[v];
-
-  const size_t ne = edge_begin[nv];
+  // Output arrays double as workspace until their own pass, so a build
+  // touches little memory beyond its result: corner_face holds the corners
+  // sorted by lower vertex, corner_edge their upper vertices.
   adj.corner_edge.resize(nc);
+  adj.corner_face.resize(nc);
+  adj.vertex_corner.resize(nv);
+  adj.opposite.resize(nc);
+  adj.build_scratch.resize(2 * nv);
+  uint32_t* sorted = adj.corner_face.data();
+  uint32_t* sorted_upper = adj.corner_edge.data();
+  uint32_t* start = adj.build_scratch.data();
+  uint32_t* edge_end = start + nv;
+
+  // Counting sort of half-edges by lower vertex. The order inside a bucket
+  // does not matter: each bucket is sorted by (upper vertex, corner) below.
+  std::fill(start, start + nv, 0u);
+  for (size_t f = 0; f < nf; ++f) {
+    const uint32_t b = fb[f], e = fb[f + 1];
+    for (uint32_t c = b; c < e; ++c) ++start[std::min(cv[c], cv[c + 1 < e ? c + 1 : b])];
+  }
+  uint32_t sum = 0;
+  for (size_t v = 0; v < nv; ++v) sum = start[v] += sum;
+  for (size_t f = 0; f < nf; ++f) {
+    const uint32_t b = fb[f], e = fb[f + 1];
+    for (uint32_t c = b; c < e; ++c) {
+      const uint32_t u = cv[c], w = cv[c + 1 < e ? c + 1 : b];
+      const uint32_t at = --start[std::min(u, w)];
+      sorted[at] = c;
+      sorted_upper[at] = std::max(u, w);
+    }
+  }
+  auto bucket_end = [&](size_t v) { return v + 1 < nv ? start[v + 1] : uint32_t(nc); };
+
+  // Sort each bucket by (upper vertex, corner), mark where each edge's run
+  // starts and count the bucket's edges.
+  parallel_ranges(nv, 4096, [&](size_t v0, size_t v1) {
+    uint64_t keys[kStackBucket];
+    for (size_t v = v0; v < v1; ++v) {
+      uint32_t* first = sorted + start[v];
+      const uint32_t* upper = sorted_upper + start[v];
+      const uint32_t n = bucket_end(v) - start[v];
+      if (n <= kStackBucket) {
+        for (uint32_t i = 0; i < n; ++i) {
+          const uint64_t k = uint64_t(upper[i]) << 32 | first[i];
+          uint32_t j = i;
+          for (; j > 0 && keys[j - 1] > k; --j) keys[j] = keys[j - 1];
+          keys[j] = k;
+        }
+      } else {
+        std::vector<uint64_t> big(n);
+        for (uint32_t i = 0; i < n; ++i) big[i] = uint64_t(upper[i]) << 32 | first[i];
+        std::sort(big.begin(), big.end());
+        for (uint32_t i = 0; i < n; ++i) first[i] = uint32_t(big[i]);
+        uint32_t edges = 0;
+        for (uint32_t i = 0; i < n; ++i) {
+          const bool run = i == 0 || (big[i] >> 32) != (big[i - 1] >> 32);
+          edges += run;
+          first[i] |= run ? kRunStart : 0u;
+        }
+        edge_end[v] = edges;
+        continue;
+      }
+      uint32_t edges = 0;
+      for (uint32_t i = 0; i < n; ++i) {
+        const bool run = i == 0 || (keys[i] >> 32) != (keys[i - 1] >> 32);
+        edges += run;
+        first[i] = uint32_t(keys[i]) | (run ? kRunStart : 0u);
+      }
+      edge_end[v] = edges;
+    }
+  });
+  sum = 0;
+  for (size_t v = 0; v < nv; ++v) sum = edge_end[v] += sum;
+  const size_t ne = sum;
+
+  // Edges in bucket order are edges in (lower, upper) order. Per vertex,
+  // vertex_corner is the least outgoing half-edge in the order (has an
+  // opposite, index), packed as kRunStart | index while it is built: a
+  // minimum, so the same whatever order threads offer candidates in.
   adj.edge_corner.resize(ne);
   adj.edge_uses.resize(ne);
-  adj.opposite.assign(nc, kInvalid);
-  parallel_over(nv, 2048, [&](size_t v) {
-    const uint32_t* first = sorted.data() + bucket[v];
-    const uint32_t* last = sorted.data() + bucket[v + 1];
-    uint32_t e = edge_begin[v];
-    for (const uint32_t* run = first; run < last; ++e) {
-      const uint32_t key = upper(*run);
-      const uint32_t* end = run + 1;
-      while (end < last && upper(*end) == key) ++end;
-      adj.edge_corner[e] = *run;
-      adj.edge_uses[e] = uint32_t(end - run);
-      for (const uint32_t* i = run; i < end; ++i) adj.corner_edge[*i] = e;
-      if (end - run == 2 && mesh.corner_vertex[run[0]] != mesh.corner_vertex[run[1]]) {
-        adj.opposite[run[0]] = run[1];
-        adj.opposite[run[1]] = run[0];
+  uint32_t* opposite = adj.opposite.data();
+  uint32_t* corner_edge = adj.corner_edge.data();
+  uint32_t* vc = adj.vertex_corner.data();
+  parallel_ranges(nv, 16384, [&](size_t v0, size_t v1) { std::fill(vc + v0, vc + v1, kInvalid); });
+  auto offer = [&](uint32_t c, bool has_opposite) {
+    const uint32_t key = c | (has_opposite ? kRunStart : 0u);
+    std::atomic_ref<uint32_t> slot(vc[cv[c]]);
+    uint32_t cur = slot.load(std::memory_order_relaxed);
+    while (key < cur && !slot.compare_exchange_weak(cur, key, std::memory_order_relaxed)) {
+    }
+  };
+  parallel_ranges(nv, 4096, [&](size_t v0, size_t v1) {
+    for (size_t v = v0; v < v1; ++v) {
+      const uint32_t* i = sorted + start[v];
+      const uint32_t* last = sorted + bucket_end(v);
+      uint32_t e = v > 0 ? edge_end[v - 1] : 0;
+      while (i < last) {
+        const uint32_t* end = i + 1;
+        while (end < last && !(*end & kRunStart)) ++end;
+        const uint32_t c0 = *i & ~kRunStart;
+        adj.edge_corner[e] = c0;
+        adj.edge_uses[e] = uint32_t(end - i);
+        if (end - i == 2 && cv[c0] != cv[i[1]]) {
+          const uint32_t c1 = i[1];
+          opposite[c0] = c1;
+          opposite[c1] = c0;
+          corner_edge[c0] = corner_edge[c1] = e;
+          offer(c0, true);
+          offer(c1, true);
+        } else {
+          for (const uint32_t* k = i; k < end; ++k) {
+            const uint32_t c = *k & ~kRunStart;
+            opposite[c] = kInvalid;
+            corner_edge[c] = e;
+            offer(c, false);
+          }
+        }
+        i = end;
+        ++e;
       }
-      run = end;
     }
   });
+  parallel_ranges(nv, 16384, [&](size_t v0, size_t v1) {
+    for (size_t v = v0; v < v1; ++v)
+      if (vc[v] != kInvalid) vc[v] &= ~kRunStart;
+  });
 
-  adj.vertex_corner.assign(nv, kInvalid);
-  for (size_t c = 0; c < nc; ++c) {
-    uint32_t& vc = adj.vertex_corner[mesh.corner_vertex[c]];
-    if (vc == kInvalid || (adj.opposite[vc] != kInvalid && adj.opposite[c] == kInvalid))
-      vc = uint32_t(c);
-  }
+  parallel_ranges(nf, 8192, [&](size_t f0, size_t f1) {
+    for (size_t f = f0; f < f1; ++f) std::fill(sorted + fb[f], sorted + fb[f + 1], uint32_t(f));
+  });
+}
+
+Adjacency build_adjacency(const Mesh& mesh) {
+  Adjacency adj;
+  build_adjacency(mesh, adj);
   return adj;
 }
 

@@ -37,6 +37,10 @@ struct Adjacency {
   std::vector<uint32_t> edge_corner;
   std::vector<uint32_t> edge_uses;
 
+  // Workspace of build_adjacency, kept so that rebuilding into the same
+  // Adjacency allocates nothing once its arrays have grown; no meaning after.
+  std::vector<uint32_t> build_scratch;
+
   // The element counts of the mesh this was built from.
   size_t built_vertices = 0, built_faces = 0, built_corners = 0;
 
@@ -48,11 +52,20 @@ struct Adjacency {
   }
 };
 
+// The most corners build_adjacency accepts (it flags corner indices in their
+// top bit while building).
+constexpr size_t kMaxAdjacencyCorners = (size_t(1) << 31) - 1;
+
 // Builds the adjacency by bucketing half-edges by their lower vertex (a
 // counting sort) and sorting each bucket by (upper vertex, corner); no hash
 // maps. Parallel over buckets; the result does not depend on thread count.
-// The mesh must be consistent (mesh_consistency_error empty).
+// The mesh must be consistent (mesh_consistency_error empty); throws
+// std::length_error above kMaxAdjacencyCorners.
 Adjacency build_adjacency(const Mesh& mesh);
+
+// The same, into `adj`, reusing its arrays' capacity: rebuilding after an edit
+// allocates (and page-faults) nothing when the mesh did not grow.
+void build_adjacency(const Mesh& mesh, Adjacency& adj);
 
 // The corner after / before c in its face (the half-edge that continues /
 // precedes half-edge c).

@@ -6,8 +6,12 @@
 //
 // Counter `x_openmesh`: OpenMesh's time for the same job (best of three, in
 // this run) divided by kiln's. Targets: adjacency >= 10, normals >= 3.
-// Adjacency: kiln's build_adjacency from the face list vs building an
-// OpenMesh PolyMesh (add_vertex + add_face, storage reserved up front).
+// Adjacency, fresh: kiln's build_adjacency into a new Adjacency vs building a
+// new OpenMesh PolyMesh (add_vertex + add_face, storage reserved up front);
+// both allocate (and page-fault) all their memory in the timed region, both
+// free it outside. Adjacency, reuse: the steady state of rebuilding after an
+// edit, both sides keeping their storage: build_adjacency into the previous
+// Adjacency vs OpenMesh clean_keep_reservation() + the same adds.
 // Normals: kiln's smooth corner normals (30 degrees) vs OpenMesh's
 // update_normals (face and vertex normals); both on connectivity already built.
 #include <algorithm>
@@ -54,10 +58,8 @@ const Mesh& grid_mesh() {
   return mesh;
 }
 
-// OpenMesh's PolyMesh of the same positions and faces.
-std::unique_ptr<OMesh> build_openmesh(const Mesh& m) {
-  auto om = std::make_unique<OMesh>();
-  om->reserve(m.vertex_count(), m.corner_count() / 2 + m.vertex_count(), m.face_count());
+// Adds the positions and faces of `m` to an empty OpenMesh PolyMesh.
+void fill_openmesh(const Mesh& m, OMesh* om) {
   std::vector<OMesh::VertexHandle> vh(m.vertex_count());
   for (size_t v = 0; v < m.vertex_count(); ++v) {
     const glm::vec3 p = m.positions[v];
@@ -70,6 +72,13 @@ std::unique_ptr<OMesh> build_openmesh(const Mesh& m) {
       face.push_back(vh[m.corner_vertex[c]]);
     om->add_face(face);
   }
+}
+
+// OpenMesh's PolyMesh of the same positions and faces.
+std::unique_ptr<OMesh> build_openmesh(const Mesh& m) {
+  auto om = std::make_unique<OMesh>();
+  om->reserve(m.vertex_count(), m.corner_count() / 2 + m.vertex_count(), m.face_count());
+  fill_openmesh(m, om.get());
   return om;
 }
 
@@ -90,6 +99,18 @@ double openmesh_build_seconds() {
     auto om = build_openmesh(grid_mesh());
     benchmark::DoNotOptimize(om.get());
   });
+  return s;
+}
+
+double openmesh_rebuild_seconds() {
+  static const double s = [] {
+    auto om = build_openmesh(grid_mesh());
+    return best_seconds(3, [&] {
+      om->clean_keep_reservation();
+      fill_openmesh(grid_mesh(), om.get());
+      benchmark::ClobberMemory();
+    });
+  }();
   return s;
 }
 
@@ -136,6 +157,28 @@ void BM_MeshAdjacency_OpenMesh(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_MeshAdjacency_OpenMesh)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_MeshAdjacencyReuse_Kiln(benchmark::State& state) {
+  const Mesh& m = grid_mesh();
+  const double baseline = openmesh_rebuild_seconds();
+  kiln::Adjacency adj = kiln::build_adjacency(m);
+  for (auto _ : state) {
+    kiln::build_adjacency(m, adj);
+    benchmark::DoNotOptimize(adj.opposite.data());
+  }
+  set_ratio(state, baseline);
+}
+BENCHMARK(BM_MeshAdjacencyReuse_Kiln)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_MeshAdjacencyReuse_OpenMesh(benchmark::State& state) {
+  auto om = build_openmesh(grid_mesh());
+  for (auto _ : state) {
+    om->clean_keep_reservation();
+    fill_openmesh(grid_mesh(), om.get());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_MeshAdjacencyReuse_OpenMesh)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_MeshNormals_Kiln(benchmark::State& state) {
   const Mesh& m = grid_mesh();
