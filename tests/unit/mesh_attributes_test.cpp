@@ -10,6 +10,7 @@
 #include "baker/mesh/transform.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "support/mesh_fixtures.h"
 #include "support/op_harness.h"
 
 namespace {
@@ -17,9 +18,7 @@ namespace {
 using kiln::Mesh;
 
 Mesh run(const char* op, const Mesh& in, const nlohmann::json& overrides) {
-  kiln::test::TestInputs inputs;
-  inputs.add("in", std::make_shared<Mesh>(in));
-  return *std::get<std::shared_ptr<Mesh>>(kiln::test::run_op(op, overrides, inputs));
+  return kiln::test::run_mesh_op(op, in, overrides);
 }
 
 // The cube with its top side (normal +Y) selected.

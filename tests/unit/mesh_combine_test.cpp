@@ -10,6 +10,7 @@
 #include "baker/mesh/transform.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "support/mesh_fixtures.h"
 #include "support/op_harness.h"
 
 namespace {
@@ -17,9 +18,7 @@ namespace {
 using kiln::Mesh;
 
 Mesh run(const char* op, const std::vector<Mesh>& in, const nlohmann::json& overrides) {
-  kiln::test::TestInputs inputs;
-  for (const Mesh& m : in) inputs.add("in", std::make_shared<Mesh>(m));
-  return *std::get<std::shared_ptr<Mesh>>(kiln::test::run_op(op, overrides, inputs));
+  return kiln::test::run_mesh_op(op, in, overrides);
 }
 
 void expect_same(const Mesh& a, const Mesh& b) {

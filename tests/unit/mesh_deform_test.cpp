@@ -10,6 +10,7 @@
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 #include "baker/texture/texture.h"
+#include "support/mesh_fixtures.h"
 #include "support/op_harness.h"
 
 namespace {
@@ -17,9 +18,7 @@ namespace {
 using kiln::Mesh;
 
 Mesh run(const char* op, const Mesh& in, const nlohmann::json& overrides) {
-  kiln::test::TestInputs inputs;
-  inputs.add("in", std::make_shared<Mesh>(in));
-  return *std::get<std::shared_ptr<Mesh>>(kiln::test::run_op(op, overrides, inputs));
+  return kiln::test::run_mesh_op(op, in, overrides);
 }
 
 Mesh run_displace(const Mesh& in, const kiln::Texture& tex, const nlohmann::json& overrides) {
@@ -42,9 +41,7 @@ Mesh upper_half_selected(Mesh m) {
   return m;
 }
 
-void expect_unit_normals(const Mesh& m) {
-  for (const glm::vec3& n : m.corner_normal) EXPECT_NEAR(glm::length(n), 1.0f, 1e-5f);
-}
+using kiln::test::expect_unit_normals;
 
 TEST(DeformOps, SpecsHaveDefaultsRangesAndDocs) {
   for (const char* name : {"mesh.bend", "mesh.twist", "mesh.noise", "mesh.displace"}) {

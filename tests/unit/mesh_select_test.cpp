@@ -9,6 +9,7 @@
 #include "baker/mesh/select.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "support/mesh_fixtures.h"
 #include "support/op_harness.h"
 
 namespace {
@@ -17,15 +18,11 @@ using kiln::Mesh;
 
 // Runs `op` on a copy of `in` with its defaults updated by `overrides`.
 Mesh run(const char* op, const Mesh& in, const nlohmann::json& overrides) {
-  kiln::test::TestInputs inputs;
-  inputs.add("in", std::make_shared<Mesh>(in));
-  return *std::get<std::shared_ptr<Mesh>>(kiln::test::run_op(op, overrides, inputs));
+  return kiln::test::run_mesh_op(op, in, overrides);
 }
 
 size_t count(const std::vector<uint8_t>& m) {
-  size_t n = 0;
-  for (uint8_t x : m) n += x != 0;
-  return n;
+  return kiln::test::count_set(m);
 }
 
 // Both rules of the selection model hold for a face selection.
