@@ -1,9 +1,10 @@
-// Topology ops: mesh.weld and mesh.normals.
+// Topology ops: mesh.weld, mesh.normals and mesh.tangents.
 #include <memory>
 #include <string>
 
 #include "baker/mesh/adjacency.h"
 #include "baker/mesh/normals.h"
+#include "baker/mesh/tangents.h"
 #include "baker/mesh/weld.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
@@ -70,8 +71,34 @@ OpSpec normals_spec() {
   return s;
 }
 
+Value run_tangents(OpContext& ctx) {
+  std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
+  // Checked here rather than left to mikktspace_tangents so the message says
+  // which op to add upstream.
+  if (mesh->corner_count() > 0 && mesh->corner_normal.empty())
+    throw OpError("", "input 'in' has no normals (corner_normal); add mesh.normals before it");
+  if (mesh->corner_count() > 0 && mesh->corner_uv0.empty())
+    throw OpError("", "input 'in' has no UVs (corner_uv0); add mesh.uvproject before it");
+  mesh->corner_tangent = mikktspace_tangents(*mesh);
+  return mesh;
+}
+
+OpSpec tangents_spec() {
+  OpSpec s;
+  s.name = "mesh.tangents";
+  s.version = 1;
+  s.doc =
+      "Computes corner tangents by MikkTSpace from the normals and first UVs, so normal maps baked "
+      "elsewhere shade correctly; needs both.";
+  s.inputs = {InputSpec{"in", ValueType::mesh}};
+  s.output = ValueType::mesh;
+  s.run = run_tangents;
+  return s;
+}
+
 const OpRegistration weld_reg{weld_spec()};
 const OpRegistration normals_reg{normals_spec()};
+const OpRegistration tangents_reg{tangents_spec()};
 
 }  // namespace
 }  // namespace kiln
