@@ -1,6 +1,7 @@
 #include "baker/mesh/normals.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <numbers>
 
@@ -47,74 +48,209 @@ std::vector<glm::vec3> flat_corner_normals(const Mesh& mesh) {
   return normals;
 }
 
+namespace {
+
+// What the fan walk needs about a mesh, with its options folded in.
+struct NormalContext {
+  const glm::vec3* pos;
+  const uint32_t* cv;
+  const uint32_t* fb;
+  const Adjacency& adj;
+  const std::vector<EdgeCrease>* creases;  // null when creases do not split
+  float cos_limit;
+
+  // Unit normal of face f (Newell's vector as a fan of cross products from
+  // the first corner, which keeps precision far from the origin), zero for a
+  // face without area.
+  glm::vec3 face_unit_normal(uint32_t f) const {
+    const uint32_t b = fb[f], e = fb[f + 1];
+    const glm::vec3 o = pos[cv[b]];
+    glm::vec3 a(0.0f);
+    for (uint32_t c = b + 1; c + 1 < e; ++c) a += glm::cross(pos[cv[c]] - o, pos[cv[c + 1]] - o);
+    const float len = glm::length(a);
+    return len > 0.0f ? a / len : glm::vec3(0.0f);
+  }
+  // Interior angle at corner c of face f.
+  float angle(uint32_t f, uint32_t c) const {
+    const uint32_t b = fb[f], e = fb[f + 1];
+    const glm::vec3 p = pos[cv[c]];
+    const glm::vec3 a = pos[cv[c + 1 == e ? b : c + 1]] - p;
+    const glm::vec3 d = pos[cv[c == b ? e - 1 : c - 1]] - p;
+    if (glm::dot(a, a) == 0.0f || glm::dot(d, d) == 0.0f) return 0.0f;
+    // atan2 of |a x d| and a . d stays accurate for angles near 0 and pi.
+    return std::atan2(glm::length(glm::cross(a, d)), glm::dot(a, d));
+  }
+  uint32_t prev(uint32_t c) const {
+    const uint32_t f = adj.corner_face[c];
+    return c == fb[f] ? fb[f + 1] - 1 : c - 1;
+  }
+  bool creased(uint32_t u, uint32_t w) const {
+    if (!creases || creases->empty()) return false;
+    const EdgeCrease key{std::min(u, w), std::max(u, w), 0.0f};
+    auto it = std::lower_bound(creases->begin(), creases->end(), key,
+                               [](const EdgeCrease& x, const EdgeCrease& y) {
+                                 return x.a != y.a ? x.a < y.a : x.b < y.b;
+                               });
+    return it != creases->end() && it->a == key.a && it->b == key.b && it->weight > 0.0f;
+  }
+  // Can normals be shared between faces with unit normals n and m across the
+  // edge u-w? A tolerance of a few float ulps so that 180 degrees smooths
+  // folded-over faces and coplanar faces count as coplanar.
+  bool smooth(glm::vec3 n, glm::vec3 m, uint32_t u, uint32_t w) const {
+    return glm::dot(n, m) >= cos_limit - 1e-6f && !creased(u, w);
+  }
+};
+
+struct FanCorner {
+  uint32_t corner;
+  bool smooth_to_next;  // shares normals with the next corner counter-clockwise
+  glm::vec3 face_n;
+  glm::vec3 weighted;
+};
+
+// Normals of the fan around vertex v that starts at vertex_corner[v]: each
+// smooth run summed once, counter-clockwise from its clockwise-most corner
+// (from its lowest corner when the whole fan closes smoothly). Returns how
+// many corners it wrote.
+size_t fan_normals(const NormalContext& ctx, uint32_t v, std::vector<FanCorner>& fan,
+                   glm::vec3* out) {
+  const uint32_t h0 = ctx.adj.vertex_corner[v];
+  if (h0 == kInvalid) return 0;
+  fan.clear();
+  uint32_t h = h0;
+  do {
+    const uint32_t f = ctx.adj.corner_face[h];
+    const glm::vec3 n = ctx.face_unit_normal(f);
+    fan.push_back({h, false, n, n * ctx.angle(f, h)});
+    h = ctx.adj.opposite[ctx.prev(h)];
+  } while (h != kInvalid && h != h0);
+  const size_t k = fan.size();
+  // Crossing from corner i to i + 1 crosses the edge of prev(corner i).
+  for (size_t i = 0; i + 1 < k; ++i)
+    fan[i].smooth_to_next =
+        ctx.smooth(fan[i].face_n, fan[i + 1].face_n, v, ctx.cv[ctx.prev(fan[i].corner)]);
+  if (h == h0)
+    fan[k - 1].smooth_to_next =
+        ctx.smooth(fan[k - 1].face_n, fan[0].face_n, v, ctx.cv[ctx.prev(fan[k - 1].corner)]);
+  size_t first = k;  // a run start: just after a hard crossing
+  for (size_t i = 0; i < k && first == k; ++i)
+    if (!fan[i].smooth_to_next) first = (i + 1) % k;
+  if (first == k) {
+    first = 0;
+    for (size_t i = 1; i < k; ++i)
+      if (fan[i].corner < fan[first].corner) first = i;
+  }
+  for (size_t done = 0; done < k;) {
+    glm::vec3 sum(0.0f);
+    size_t len = 0;
+    for (;;) {
+      const FanCorner& fc = fan[(first + len) % k];
+      sum += fc.weighted;
+      ++len;
+      if (!fc.smooth_to_next || done + len == k) break;
+    }
+    const float l = glm::length(sum);
+    for (size_t i = 0; i < len; ++i) {
+      const FanCorner& fc = fan[(first + i) % k];
+      out[fc.corner] =
+          l > 0.0f ? sum / l : (fc.face_n != glm::vec3(0.0f) ? fc.face_n : glm::vec3(0, 0, 1));
+    }
+    done += len;
+    first = (first + len) % k;
+  }
+  return k;
+}
+
+// Corner c of a fan that the vertex walk did not reach (a second fan of a
+// non-manifold vertex): walks its own fan as corners did before vertices.
+glm::vec3 lone_corner_normal(const NormalContext& ctx, uint32_t c) {
+  const Adjacency& adj = ctx.adj;
+  auto next = [&](uint32_t h) {
+    const uint32_t f = adj.corner_face[h];
+    return h + 1 == ctx.fb[f + 1] ? ctx.fb[f] : h + 1;
+  };
+  auto across = [&](uint32_t h) {  // across the edge of half-edge h
+    const uint32_t o = adj.opposite[h];
+    return o != kInvalid &&
+           ctx.smooth(ctx.face_unit_normal(adj.corner_face[h]),
+                      ctx.face_unit_normal(adj.corner_face[o]), ctx.cv[h], ctx.cv[o]);
+  };
+  auto cw = [&](uint32_t h) { return across(h) ? next(adj.opposite[h]) : kInvalid; };
+  auto ccw = [&](uint32_t h) {
+    const uint32_t p = ctx.prev(h);
+    return across(p) ? adj.opposite[p] : kInvalid;
+  };
+  uint32_t first = c, lowest = c;
+  bool closed = false;
+  for (uint32_t h = cw(c); h != kInvalid; h = cw(h)) {
+    if (h == c) {
+      closed = true;
+      break;
+    }
+    first = h;
+    lowest = std::min(lowest, h);
+  }
+  if (closed) first = lowest;
+  auto weighted = [&](uint32_t h) {
+    const uint32_t f = adj.corner_face[h];
+    return ctx.face_unit_normal(f) * ctx.angle(f, h);
+  };
+  glm::vec3 sum = weighted(first);
+  for (uint32_t h = ccw(first); h != kInvalid && h != first; h = ccw(h)) sum += weighted(h);
+  const float l = glm::length(sum);
+  if (l > 0.0f) return sum / l;
+  const glm::vec3 n = ctx.face_unit_normal(adj.corner_face[c]);
+  return n != glm::vec3(0.0f) ? n : glm::vec3(0, 0, 1);
+}
+
+}  // namespace
+
+void smooth_corner_normals(const Mesh& mesh, const Adjacency& adj, const NormalOptions& options,
+                           std::vector<glm::vec3>& out) {
+  const size_t nv = mesh.vertex_count(), nc = mesh.corner_count();
+  const NormalContext ctx{
+      mesh.positions.data(),
+      mesh.corner_vertex.data(),
+      mesh.face_begin.data(),
+      adj,
+      options.split_creases ? &mesh.creases : nullptr,
+      float(std::cos(double(std::clamp(options.smoothing_angle_degrees, 0.0f, 180.0f)) *
+                     std::numbers::pi / 180.0))};
+  out.resize(nc);
+  std::atomic<size_t> written{0};
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, nv, 4096),
+      [&](const tbb::blocked_range<size_t>& r) {
+        std::vector<FanCorner> fan;
+        fan.reserve(16);
+        size_t n = 0;
+        for (size_t v = r.begin(); v != r.end(); ++v)
+          n += fan_normals(ctx, uint32_t(v), fan, out.data());
+        written += n;
+      },
+      tbb::static_partitioner());
+  if (written == nc) return;
+  // Some vertex has more than one fan: find the corners no walk reached.
+  std::vector<uint8_t> reached(nc, 0);
+  parallel_over(nv, 4096, [&](size_t v) {
+    const uint32_t h0 = adj.vertex_corner[v];
+    if (h0 == kInvalid) return;
+    uint32_t h = h0;
+    do {
+      reached[h] = 1;
+      h = adj.opposite[ctx.prev(h)];
+    } while (h != kInvalid && h != h0);
+  });
+  parallel_over(nc, 4096, [&](size_t c) {
+    if (!reached[c]) out[c] = lone_corner_normal(ctx, uint32_t(c));
+  });
+}
+
 std::vector<glm::vec3> smooth_corner_normals(const Mesh& mesh, const Adjacency& adj,
                                              const NormalOptions& options) {
-  const size_t nf = mesh.face_count(), nc = mesh.corner_count();
-  // Unit face normals in double, zero for faces without area.
-  std::vector<glm::dvec3> face_n(nf);
-  parallel_over(nf, 1024, [&](size_t f) {
-    const glm::dvec3 a = face_area_vector(mesh, f);
-    const double len = glm::length(a);
-    face_n[f] = len > 0.0 ? a / len : glm::dvec3(0.0);
-  });
-  // Per corner: its weighted face normal.
-  std::vector<glm::dvec3> weighted(nc);
-  parallel_over(nc, 4096, [&](size_t c) {
-    weighted[c] = face_n[adj.corner_face[c]] * corner_angle(mesh, adj, uint32_t(c));
-  });
-
-  // Per edge: can normals be shared across it?
-  const double cos_limit = std::cos(
-      double(std::clamp(options.smoothing_angle_degrees, 0.0f, 180.0f)) * std::numbers::pi / 180.0);
-  const std::vector<float> crease =
-      options.split_creases ? edge_crease_weights(mesh, adj) : std::vector<float>();
-  std::vector<uint8_t> smooth(adj.edge_count(), 0);
-  parallel_over(adj.edge_count(), 4096, [&](size_t e) {
-    const uint32_t c = adj.edge_corner[e], o = adj.opposite[c];
-    if (o == kInvalid) return;
-    if (!crease.empty() && crease[e] > 0.0f) return;
-    const double d = glm::dot(face_n[adj.corner_face[c]], face_n[adj.corner_face[o]]);
-    // A tolerance of a few ulps so that 180 degrees smooths folded-over faces
-    // and coplanar faces count as coplanar.
-    smooth[e] = d >= cos_limit - 1e-12;
-  });
-
-  std::vector<glm::vec3> normals(nc);
-  parallel_over(nc, 2048, [&](size_t start_corner) {
-    const uint32_t c = uint32_t(start_corner);
-    // Rotating clockwise crosses the edge of half-edge h (to the face whose
-    // prev is h's opposite); counter-clockwise crosses the edge of prev(h).
-    auto cw = [&](uint32_t h) -> uint32_t {
-      if (!smooth[adj.corner_edge[h]]) return kInvalid;
-      return next_corner(mesh, adj, adj.opposite[h]);
-    };
-    auto ccw = [&](uint32_t h) -> uint32_t {
-      const uint32_t p = prev_corner(mesh, adj, h);
-      return smooth[adj.corner_edge[p]] ? adj.opposite[p] : kInvalid;
-    };
-    // Find the fan's canonical start: the clockwise-most corner, or the
-    // lowest corner index if the fan closes.
-    uint32_t first = c, lowest = c;
-    bool closed = false;
-    for (uint32_t h = cw(c); h != kInvalid; h = cw(h)) {
-      if (h == c) {
-        closed = true;
-        break;
-      }
-      first = h;
-      lowest = std::min(lowest, h);
-    }
-    if (closed) first = lowest;
-    glm::dvec3 sum = weighted[first];
-    for (uint32_t h = ccw(first); h != kInvalid && h != first; h = ccw(h)) sum += weighted[h];
-    const double len = glm::length(sum);
-    if (len > 0.0) {
-      normals[c] = glm::vec3(sum / len);
-    } else {
-      normals[c] = face_normal(mesh, adj.corner_face[c]);
-    }
-  });
-  return normals;
+  std::vector<glm::vec3> out;
+  smooth_corner_normals(mesh, adj, options, out);
+  return out;
 }
 
 }  // namespace kiln

@@ -27,9 +27,15 @@ struct NormalOptions {
 // result independent of how a surface is triangulated; area weighting would
 // pull normals towards big faces. Faces without area contribute nothing. All
 // corners of one smooth fan get bit-identical normals: each fan is summed in
-// one fixed order from its canonical start. Parallel over corners.
+// one fixed order from its canonical start (its clockwise-most corner, or its
+// lowest corner when it closes), in float. Parallel over vertices, each
+// vertex's fans summed once; independent of thread count.
 std::vector<glm::vec3> smooth_corner_normals(const Mesh& mesh, const Adjacency& adj,
                                              const NormalOptions& options);
+
+// The same into `out` (resized to the corner count), reusing its capacity.
+void smooth_corner_normals(const Mesh& mesh, const Adjacency& adj, const NormalOptions& options,
+                           std::vector<glm::vec3>& out);
 
 // Every corner gets its face's normal (flat shading).
 std::vector<glm::vec3> flat_corner_normals(const Mesh& mesh);

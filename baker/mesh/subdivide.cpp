@@ -13,7 +13,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_group.h>
 
-#include "baker/mesh/smooth.h"
+#include "baker/mesh/adjacency.h"
+#include "baker/mesh/normals.h"
 
 namespace kiln {
 
@@ -313,7 +314,11 @@ Mesh subdivide_catmull_clark(const Mesh& mesh, const SubdivideOptions& options) 
       return x.a != y.a ? x.a < y.a : x.b < y.b;
     });
   }
-  smooth_corner_normals(out);
+  // The limit surface is smooth except along creases that stay sharp.
+  NormalOptions normals;
+  normals.smoothing_angle_degrees = 180.0f;
+  normals.split_creases = true;
+  smooth_corner_normals(out, build_adjacency(out), normals, out.corner_normal);
   return out;
 }
 

@@ -39,7 +39,8 @@ size_t subdivided_face_count(const Mesh& mesh, int levels);
 // edges, decremented per level as OpenSubdiv does. UVs and colours are
 // face-varying (seams kept), materials and face selection pass to child faces,
 // a child vertex is selected when all its parents are; tangents are dropped
-// and corner normals recomputed smooth (area-weighted per vertex). levels 0
+// and corner normals recomputed by smooth_corner_normals, smooth across every
+// edge but the creased ones (angle-weighted). levels 0
 // returns the mesh unchanged. Requires a consistent mesh,
 // 0 <= levels <= kMaxSubdivideLevels and subdivided_face_count <= kMaxSubdivideFaces;
 // throws std::invalid_argument otherwise.

@@ -31,7 +31,7 @@ Value run_subdivide(OpContext& ctx) {
 OpSpec subdivide_spec() {
   OpSpec s;
   s.name = "mesh.subdivide";
-  s.version = 1;
+  s.version = 2;
   s.doc =
       "Catmull-Clark subdivision (OpenSubdiv) with edge creases, face-varying UVs and colours, "
       "smooth normals.";

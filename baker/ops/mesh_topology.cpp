@@ -53,7 +53,7 @@ Value run_normals(OpContext& ctx) {
 OpSpec normals_spec() {
   OpSpec s;
   s.name = "mesh.normals";
-  s.version = 1;
+  s.version = 2;
   s.doc =
       "Recomputes corner normals: flat, or angle-weighted and smooth across edges below the "
       "smoothing angle; drops tangents.";

@@ -13,7 +13,8 @@
 // edit, both sides keeping their storage: build_adjacency into the previous
 // Adjacency vs OpenMesh clean_keep_reservation() + the same adds.
 // Normals: kiln's smooth corner normals (30 degrees) vs OpenMesh's
-// update_normals (face and vertex normals); both on connectivity already built.
+// update_normals (face and vertex normals); both on connectivity already built
+// and writing into output storage kept from the previous call.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -184,8 +185,10 @@ void BM_MeshNormals_Kiln(benchmark::State& state) {
   const Mesh& m = grid_mesh();
   const kiln::Adjacency adj = kiln::build_adjacency(m);
   const double baseline = openmesh_normals_seconds();
+  // Into a kept buffer, as OpenMesh writes into its requested properties.
+  std::vector<glm::vec3> n = kiln::smooth_corner_normals(m, adj, kiln::NormalOptions{});
   for (auto _ : state) {
-    std::vector<glm::vec3> n = kiln::smooth_corner_normals(m, adj, kiln::NormalOptions{});
+    kiln::smooth_corner_normals(m, adj, kiln::NormalOptions{}, n);
     benchmark::DoNotOptimize(n.data());
   }
   set_ratio(state, baseline);
