@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <regex>
+#include <set>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -137,6 +138,31 @@ TEST(Cli, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
     EXPECT_EQ(bytes, slurp(b.path() / f.filename()))
         << f.filename() << " differs between -j 1 and -j 2";
     EXPECT_EQ(bytes, slurp(c.path() / f.filename())) << f.filename() << " differs between runs";
+  }
+}
+
+const fs::path kMeshes = fs::path(KILN_SOURCE_DIR) / "assets/meshes/meshes.kiln.json";
+
+TEST(Cli, MeshSampleIsByteIdenticalAcrossThreadCounts) {
+  kiln::test::TempDir a, b;
+  ASSERT_EQ(kiln({"bake", kMeshes.string(), "-o", a.path().string(), "-j", "1"}).code, 0);
+  ASSERT_EQ(kiln({"bake", kMeshes.string(), "-o", b.path().string(), "-j", "2"}).code, 0);
+  auto fa = files_in(a.path());
+  ASSERT_GE(fa.size(), 10u);
+  for (const fs::path& f : fa)
+    EXPECT_EQ(slurp(f), slurp(b.path() / f.filename()))
+        << f.filename() << " differs between -j 1 and -j 2";
+}
+
+TEST(Cli, MeshSampleUsesEveryMeshOp) {
+  RunResult r = kiln({"ops", "--json"});
+  ASSERT_EQ(r.code, 0);
+  const json project = json::parse(slurp(kMeshes));
+  std::set<std::string> used;
+  for (const json& op : project["ops"]) used.insert(op["op"].get<std::string>());
+  for (const json& op : json::parse(r.out)) {
+    const std::string name = op["name"];
+    EXPECT_TRUE(!name.starts_with("mesh.") || used.count(name)) << name << " is not in " << kMeshes;
   }
 }
 
