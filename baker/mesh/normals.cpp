@@ -50,6 +50,30 @@ std::vector<glm::vec3> flat_corner_normals(const Mesh& mesh) {
 
 namespace {
 
+// atan(x) for x in [0, 1]: Cephes' atanf (one range reduction, a degree-9
+// odd polynomial), about 1e-7 relative error; a quarter of libm's time.
+float atan_unit(float x) {
+  float y = 0.0f;
+  if (x > 0.41421356f) {
+    y = std::numbers::pi_v<float> / 4.0f;
+    x = (x - 1.0f) / (x + 1.0f);
+  }
+  const float z = x * x;
+  return y + ((((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z -
+               3.33329491539e-1f) *
+                  z * x +
+              x);
+}
+
+// atan2(s, d) for s >= 0, in [0, pi]: the angle with sine ~ s and cosine ~ d.
+float angle_from(float s, float d) {
+  const float ad = std::abs(d);
+  if (s == 0.0f && ad == 0.0f) return 0.0f;
+  const float a =
+      s <= ad ? atan_unit(s / ad) : std::numbers::pi_v<float> / 2.0f - atan_unit(ad / s);
+  return d < 0.0f ? std::numbers::pi_v<float> - a : a;
+}
+
 // What the fan walk needs about a mesh, with its options folded in.
 struct NormalContext {
   const glm::vec3* pos;
@@ -70,15 +94,15 @@ struct NormalContext {
     const float len = glm::length(a);
     return len > 0.0f ? a / len : glm::vec3(0.0f);
   }
-  // Interior angle at corner c of face f.
+  // Interior angle at corner c of face f, 0 at a zero-length edge. The
+  // angle from |a x d| and a . d stays accurate near 0 and pi.
   float angle(uint32_t f, uint32_t c) const {
     const uint32_t b = fb[f], e = fb[f + 1];
     const glm::vec3 p = pos[cv[c]];
     const glm::vec3 a = pos[cv[c + 1 == e ? b : c + 1]] - p;
     const glm::vec3 d = pos[cv[c == b ? e - 1 : c - 1]] - p;
     if (glm::dot(a, a) == 0.0f || glm::dot(d, d) == 0.0f) return 0.0f;
-    // atan2 of |a x d| and a . d stays accurate for angles near 0 and pi.
-    return std::atan2(glm::length(glm::cross(a, d)), glm::dot(a, d));
+    return angle_from(glm::length(glm::cross(a, d)), glm::dot(a, d));
   }
   uint32_t prev(uint32_t c) const {
     const uint32_t f = adj.corner_face[c];
@@ -101,59 +125,74 @@ struct NormalContext {
   }
 };
 
-struct FanCorner {
-  uint32_t corner;
-  bool smooth_to_next;  // shares normals with the next corner counter-clockwise
-  glm::vec3 face_n;
-  glm::vec3 weighted;
-};
+// Fans up to this many corners are summed from stack arrays; longer ones
+// (rare) corner by corner.
+constexpr size_t kFanMax = 64;
+
+glm::vec3 lone_corner_normal(const NormalContext& ctx, uint32_t c);
 
 // Normals of the fan around vertex v that starts at vertex_corner[v]: each
 // smooth run summed once, counter-clockwise from its clockwise-most corner
 // (from its lowest corner when the whole fan closes smoothly). Returns how
-// many corners it wrote.
-size_t fan_normals(const NormalContext& ctx, uint32_t v, std::vector<FanCorner>& fan,
-                   glm::vec3* out) {
+// many corners it wrote. On entry out[c] holds the unit normal of c's face
+// (zero without area) for each corner c of the fan; no other fan reads or
+// writes these corners.
+size_t fan_normals(const NormalContext& ctx, uint32_t v, glm::vec3* out) {
   const uint32_t h0 = ctx.adj.vertex_corner[v];
   if (h0 == kInvalid) return 0;
-  fan.clear();
+  // Separate arrays, not an array of structs: building a struct on the stack
+  // and copying it stalls on store forwarding.
+  uint32_t corner[kFanMax], prev_vertex[kFanMax];
+  bool smooth_to_next[kFanMax];
+  glm::vec3 face_n[kFanMax], weighted[kFanMax];
+  size_t k = 0;
   uint32_t h = h0;
   do {
+    if (k == kFanMax) {
+      size_t n = 0;
+      h = h0;
+      do {
+        out[h] = lone_corner_normal(ctx, h);
+        ++n;
+        h = ctx.adj.opposite[ctx.prev(h)];
+      } while (h != kInvalid && h != h0);
+      return n;
+    }
     const uint32_t f = ctx.adj.corner_face[h];
-    const glm::vec3 n = ctx.face_unit_normal(f);
-    fan.push_back({h, false, n, n * ctx.angle(f, h)});
-    h = ctx.adj.opposite[ctx.prev(h)];
+    const uint32_t p = ctx.prev(h);
+    corner[k] = h;
+    prev_vertex[k] = ctx.cv[p];
+    face_n[k] = out[h];
+    weighted[k] = face_n[k] * ctx.angle(f, h);
+    ++k;
+    h = ctx.adj.opposite[p];
   } while (h != kInvalid && h != h0);
-  const size_t k = fan.size();
   // Crossing from corner i to i + 1 crosses the edge of prev(corner i).
   for (size_t i = 0; i + 1 < k; ++i)
-    fan[i].smooth_to_next =
-        ctx.smooth(fan[i].face_n, fan[i + 1].face_n, v, ctx.cv[ctx.prev(fan[i].corner)]);
-  if (h == h0)
-    fan[k - 1].smooth_to_next =
-        ctx.smooth(fan[k - 1].face_n, fan[0].face_n, v, ctx.cv[ctx.prev(fan[k - 1].corner)]);
+    smooth_to_next[i] = ctx.smooth(face_n[i], face_n[i + 1], v, prev_vertex[i]);
+  smooth_to_next[k - 1] = h == h0 && ctx.smooth(face_n[k - 1], face_n[0], v, prev_vertex[k - 1]);
   size_t first = k;  // a run start: just after a hard crossing
   for (size_t i = 0; i < k && first == k; ++i)
-    if (!fan[i].smooth_to_next) first = (i + 1) % k;
+    if (!smooth_to_next[i]) first = (i + 1) % k;
   if (first == k) {
     first = 0;
     for (size_t i = 1; i < k; ++i)
-      if (fan[i].corner < fan[first].corner) first = i;
+      if (corner[i] < corner[first]) first = i;
   }
   for (size_t done = 0; done < k;) {
     glm::vec3 sum(0.0f);
     size_t len = 0;
     for (;;) {
-      const FanCorner& fc = fan[(first + len) % k];
-      sum += fc.weighted;
+      const size_t i = (first + len) % k;
+      sum += weighted[i];
       ++len;
-      if (!fc.smooth_to_next || done + len == k) break;
+      if (!smooth_to_next[i] || done + len == k) break;
     }
     const float l = glm::length(sum);
-    for (size_t i = 0; i < len; ++i) {
-      const FanCorner& fc = fan[(first + i) % k];
-      out[fc.corner] =
-          l > 0.0f ? sum / l : (fc.face_n != glm::vec3(0.0f) ? fc.face_n : glm::vec3(0, 0, 1));
+    for (size_t j = 0; j < len; ++j) {
+      const size_t i = (first + j) % k;
+      out[corner[i]] =
+          l > 0.0f ? sum / l : (face_n[i] != glm::vec3(0.0f) ? face_n[i] : glm::vec3(0, 0, 1));
     }
     done += len;
     first = (first + len) % k;
@@ -217,15 +256,19 @@ void smooth_corner_normals(const Mesh& mesh, const Adjacency& adj, const NormalO
       float(std::cos(double(std::clamp(options.smoothing_angle_degrees, 0.0f, 180.0f)) *
                      std::numbers::pi / 180.0))};
   out.resize(nc);
+  // Face normals once per face, parked in the face's own corners: each fan
+  // reads exactly the corners it then overwrites.
+  parallel_over(mesh.face_count(), 4096, [&](size_t f) {
+    const glm::vec3 n = ctx.face_unit_normal(uint32_t(f));
+    std::fill(out.begin() + mesh.face_begin[f], out.begin() + mesh.face_begin[f + 1], n);
+  });
   std::atomic<size_t> written{0};
   tbb::parallel_for(
       tbb::blocked_range<size_t>(0, nv, 4096),
       [&](const tbb::blocked_range<size_t>& r) {
-        std::vector<FanCorner> fan;
-        fan.reserve(16);
         size_t n = 0;
         for (size_t v = r.begin(); v != r.end(); ++v)
-          n += fan_normals(ctx, uint32_t(v), fan, out.data());
+          n += fan_normals(ctx, uint32_t(v), out.data());
         written += n;
       },
       tbb::static_partitioner());
