@@ -230,6 +230,52 @@ TEST(MeshAdjacency, IndependentOfThreadCount) {
   EXPECT_EQ(many.edge_count(), size_t(2 * 300 * 200 + 300 + 200));
 }
 
+void expect_same_adjacency(const Adjacency& a, const Adjacency& b) {
+  EXPECT_EQ(a.opposite, b.opposite);
+  EXPECT_EQ(a.corner_face, b.corner_face);
+  EXPECT_EQ(a.vertex_corner, b.vertex_corner);
+  EXPECT_EQ(a.corner_edge, b.corner_edge);
+  EXPECT_EQ(a.edge_corner, b.edge_corner);
+  EXPECT_EQ(a.edge_uses, b.edge_uses);
+}
+
+TEST(MeshAdjacency, RebuildingIntoAUsedAdjacencyEqualsAFreshBuild) {
+  const Mesh m = messy_mesh();
+  Adjacency reused = kiln::build_adjacency(grid(40, 30));  // bigger: capacity left over
+  kiln::build_adjacency(m, reused);
+  expect_same_adjacency(reused, kiln::build_adjacency(m));
+  EXPECT_TRUE(reused.matches(m));
+  kiln::build_adjacency(m, reused);  // and again over its own result
+  expect_same_adjacency(reused, kiln::build_adjacency(m));
+}
+
+// A vertex of valence 100 sorts its bucket on the heap path; the result must
+// follow the same rules as small buckets.
+TEST(MeshAdjacency, HighValenceVertexFollowsTheSameRules) {
+  Mesh m;
+  const uint32_t k = 100;
+  m.positions.push_back({0, 0, 1});
+  for (uint32_t i = 0; i < k; ++i) m.positions.push_back({float(i), 0.0f, 0.0f});
+  for (uint32_t i = 0; i < k; ++i) m.add_face({0, 1 + i, 1 + (i + 1) % k}, {}, {});
+  const Adjacency adj = kiln::build_adjacency(m);
+  ASSERT_EQ(adj.edge_count(), size_t(2 * k));
+  for (uint32_t e = 0; e + 1 < adj.edge_count(); ++e) {
+    uint32_t a0, b0, a1, b1;
+    kiln::edge_vertices(m, adj, e, a0, b0);
+    kiln::edge_vertices(m, adj, e + 1, a1, b1);
+    EXPECT_TRUE(a0 < a1 || (a0 == a1 && b0 < b1)) << "edge " << e;
+  }
+  for (uint32_t f = 0; f < k; ++f) {
+    const uint32_t c = m.face_begin[f];  // apex -> rim i
+    const uint32_t o = adj.opposite[c];  // rim i -> apex, in the previous face
+    ASSERT_NE(o, kInvalid);
+    EXPECT_EQ(adj.corner_face[o], (f + k - 1) % k);
+    EXPECT_EQ(adj.edge_uses[adj.corner_edge[c]], 2u);
+    EXPECT_EQ(adj.opposite[c + 1], kInvalid);  // the rim
+  }
+  EXPECT_EQ(adj.vertex_corner[0], 0u);  // interior apex: its lowest outgoing half-edge
+}
+
 TEST(MeshAdjacency, CreaseWeightsFollowEdges) {
   Mesh m = grid(2, 1);                                     // vertices 0 1 2 / 3 4 5
   m.creases = {{1, 4, 2.0f}, {2, 5, 0.5f}, {0, 5, 7.0f}};  // 0-5 is not an edge

@@ -142,6 +142,56 @@ TEST(MeshNormals, IndependentOfThreadCount) {
   EXPECT_EQ(one, many);
 }
 
+// Two fans meet only at vertex 0 (a bowtie): the vertex walk reaches one of
+// them, the other is summed corner by corner; each keeps its own normal.
+TEST(MeshNormals, EachFanOfANonManifoldVertexGetsItsOwnNormal) {
+  Mesh m;
+  const float t = 0.2f;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, -1, t}, {-1, -1, 0}, {-1, 0, t}};
+  m.add_face({0, 1, 2}, {}, {});  // fan A, flat, +Z
+  m.add_face({0, 2, 3}, {}, {});
+  m.add_face({0, 4, 5}, {}, {});  // fan B, bent ~32 degrees along 0-5, mirror images
+  m.add_face({0, 5, 6}, {}, {});
+  const std::vector<glm::vec3> n = smooth(m, 60.0f);
+  for (uint32_t f : {0u, 1u}) expect_near(n[m.face_begin[f]], glm::vec3(0, 0, 1), 1e-6f, "fan A");
+  // Mirror images: the angle-weighted mean is straight down, which neither
+  // face normal is.
+  for (uint32_t f : {2u, 3u}) {
+    expect_near(n[m.face_begin[f]], glm::vec3(0, 0, -1), 1e-6f, "fan B");
+    EXPECT_GT(glm::length(n[m.face_begin[f]] - kiln::face_normal(m, f)), 0.1f);
+  }
+  EXPECT_EQ(n[m.face_begin[2]], n[m.face_begin[3]]);
+}
+
+// A fan longer than the vertex walk's stack arrays takes the per-corner path;
+// its corners still agree bit for bit and give the symmetric apex normal.
+TEST(MeshNormals, LongFansAreSummedLikeShortOnes) {
+  Mesh m;
+  const uint32_t k = 100;
+  m.positions.push_back({0, 0, 1});
+  for (uint32_t i = 0; i < k; ++i) {
+    const float a = float(i) * 2.0f * 3.14159265f / float(k);
+    m.positions.push_back({std::cos(a), std::sin(a), 0.0f});
+  }
+  for (uint32_t i = 0; i < k; ++i) m.add_face({0, 1 + i, 1 + (i + 1) % k}, {}, {});
+  const std::vector<glm::vec3> n = smooth(m, 180.0f);
+  for (uint32_t f = 0; f < k; ++f) ASSERT_EQ(n[m.face_begin[f]], n[0]) << "face " << f;
+  expect_near(n[0], glm::vec3(0, 0, 1), 1e-5f, "apex");
+}
+
+TEST(MeshNormals, WritingIntoAUsedBufferEqualsAFreshResult) {
+  Mesh m = kiln::make_sphere(1.0f, 24, 12);
+  const kiln::Adjacency adj = kiln::build_adjacency(m);
+  NormalOptions o;
+  o.smoothing_angle_degrees = 40.0f;
+  std::vector<glm::vec3> out(7, glm::vec3(5.0f));
+  kiln::smooth_corner_normals(m, adj, o, out);
+  EXPECT_EQ(out, kiln::smooth_corner_normals(m, adj, o));
+  std::fill(out.begin(), out.end(), glm::vec3(-3.0f));
+  kiln::smooth_corner_normals(m, adj, o, out);
+  EXPECT_EQ(out, kiln::smooth_corner_normals(m, adj, o));
+}
+
 TEST(MeshNormals, OpFlatAndSmoothModes) {
   auto run = [](const nlohmann::json& params) {
     kiln::test::TestInputs in;
