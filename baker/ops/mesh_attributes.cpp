@@ -5,6 +5,7 @@
 #include "baker/mesh/select.h"
 #include "baker/mesh/transform.h"
 #include "baker/mesh/uv_project.h"
+#include "baker/ops/mesh_params.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 #include "baker/texture/lighting.h"
@@ -12,19 +13,15 @@
 namespace kiln {
 namespace {
 
-ParamSpec selection_param() {
-  return ParamSpec::Choice("selection", {"all", "selected"}, "all",
-                           "Change every face, or only the selected ones (none when nothing is "
-                           "selected).");
-}
-
-std::vector<uint8_t> face_mask_of(const OpContext& ctx, const Mesh& mesh) {
-  return face_mask_for(mesh, ctx.param_string("selection") == "selected");
+// These ops change the faces the selection covers.
+ParamSpec face_selection_param() {
+  return selection_param(
+      "Change every face, or only the selected ones (none when nothing is selected).");
 }
 
 Value run_material(OpContext& ctx) {
   std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
-  const std::vector<uint8_t> mask = face_mask_of(ctx, *mesh);
+  const std::vector<uint8_t> mask = selection_face_mask(ctx, *mesh);
   const uint32_t slot = uint32_t(ctx.param_int("slot"));
   for (size_t f = 0; f < mesh->face_count(); ++f)
     if (mask[f]) mesh->face_material[f] = slot;
@@ -32,19 +29,14 @@ Value run_material(OpContext& ctx) {
 }
 
 OpSpec material_spec() {
-  OpSpec s;
-  s.name = "mesh.material";
-  s.version = 1;
-  s.doc = "Sets the material slot of every face or of the selected faces.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Integer("slot", 0, 0, 65535,
-                         "Material slot, an index into an export's materials."),
-      selection_param(),
-  };
-  s.run = run_material;
-  return s;
+  return mesh_op_spec("mesh.material", 1,
+                      "Sets the material slot of every face or of the selected faces.",
+                      {
+                          ParamSpec::Integer("slot", 0, 0, 65535,
+                                             "Material slot, an index into an export's materials."),
+                          face_selection_param(),
+                      },
+                      run_material);
 }
 
 Value run_color(OpContext& ctx) {
@@ -52,7 +44,7 @@ Value run_color(OpContext& ctx) {
   const glm::vec4 linear(srgb_to_linear(srgb.r), srgb_to_linear(srgb.g), srgb_to_linear(srgb.b),
                          srgb.a);
   std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
-  const std::vector<uint8_t> mask = face_mask_of(ctx, *mesh);
+  const std::vector<uint8_t> mask = selection_face_mask(ctx, *mesh);
   if (mesh->corner_color.empty()) mesh->corner_color.assign(mesh->corner_count(), glm::vec4(1.0f));
   for (size_t f = 0; f < mesh->face_count(); ++f)
     if (mask[f])
@@ -62,20 +54,16 @@ Value run_color(OpContext& ctx) {
 }
 
 OpSpec color_spec() {
-  OpSpec s;
-  s.name = "mesh.color";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.color", 1,
       "Sets the corner colours of every face or of the selected faces (stored linear; corners "
-      "without a colour before become opaque white).";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Rgba("color", glm::vec4(1.0f), "The colour, given sRGB-encoded like texture ops."),
-      selection_param(),
-  };
-  s.run = run_color;
-  return s;
+      "without a colour before become opaque white).",
+      {
+          ParamSpec::Rgba("color", glm::vec4(1.0f),
+                          "The colour, given sRGB-encoded like texture ops."),
+          face_selection_param(),
+      },
+      run_color);
 }
 
 Value run_uvproject(OpContext& ctx) {
@@ -85,55 +73,45 @@ Value run_uvproject(OpContext& ctx) {
            : mode == "cylindrical" ? UvProjection::cylindrical
            : mode == "spherical"   ? UvProjection::spherical
                                    : UvProjection::planar;
-  const std::string axis = ctx.param_string("axis");
-  p.axis = axis == "x" ? 0 : axis == "y" ? 1 : 2;
+  p.axis = axis_index(ctx, "axis");
   p.scale = ctx.param_vec2("scale");
   p.offset = ctx.param_vec2("offset");
   std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
-  uv_project(*mesh, p, face_mask_of(ctx, *mesh));
+  uv_project(*mesh, p, selection_face_mask(ctx, *mesh));
   return mesh;
 }
 
 OpSpec uvproject_spec() {
-  OpSpec s;
-  s.name = "mesh.uvproject";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.uvproject", 1,
       "Writes the first UVs by planar, box, cylindrical or spherical projection fitted to the "
-      "mesh's bounds; faces across the wrap seam get u > 1.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Choice("mode", {"planar", "box", "cylindrical", "spherical"}, "planar",
-                        "Projection: along the axis, per face along its main axis, or around the "
-                        "axis."),
-      ParamSpec::Choice("axis", {"x", "y", "z"}, "y",
-                        "planar: the projection direction; cylindrical, spherical: the pole axis."),
-      ParamSpec::Vector2("scale", glm::vec2(1.0f), -10000.0, 10000.0,
-                         "UV scale after fitting the bounds to [0, 1] (repeats)."),
-      ParamSpec::Vector2("offset", glm::vec2(0.0f), -10000.0, 10000.0, "UV offset, added last."),
-      selection_param(),
-  };
-  s.run = run_uvproject;
-  return s;
+      "mesh's bounds; faces across the wrap seam get u > 1.",
+      {
+          ParamSpec::Choice(
+              "mode", {"planar", "box", "cylindrical", "spherical"}, "planar",
+              "Projection: along the axis, per face along its main axis, or around the "
+              "axis."),
+          axis_param("axis", "y",
+                     "planar: the projection direction; cylindrical, spherical: the pole axis."),
+          ParamSpec::Vector2("scale", glm::vec2(1.0f), -10000.0, 10000.0,
+                             "UV scale after fitting the bounds to [0, 1] (repeats)."),
+          ParamSpec::Vector2("offset", glm::vec2(0.0f), -10000.0, 10000.0,
+                             "UV offset, added last."),
+          face_selection_param(),
+      },
+      run_uvproject);
 }
 
 Value run_flip(OpContext& ctx) {
   std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
-  flip_faces(*mesh, face_mask_of(ctx, *mesh));
+  flip_faces(*mesh, selection_face_mask(ctx, *mesh));
   return mesh;
 }
 
 OpSpec flip_spec() {
-  OpSpec s;
-  s.name = "mesh.flip";
-  s.version = 1;
-  s.doc = "Turns faces inside out: reverses their winding and their normals.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {selection_param()};
-  s.run = run_flip;
-  return s;
+  return mesh_op_spec("mesh.flip", 1,
+                      "Turns faces inside out: reverses their winding and their normals.",
+                      {face_selection_param()}, run_flip);
 }
 
 const OpRegistration material_reg{material_spec()};

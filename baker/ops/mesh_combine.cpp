@@ -5,6 +5,7 @@
 
 #include "baker/mesh/combine.h"
 #include "baker/mesh/transform.h"
+#include "baker/ops/mesh_params.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 
@@ -25,10 +26,6 @@ void check_combined_size(const char* param, size_t faces, size_t corners) {
   throw OpError(param, msg);
 }
 
-int parse_axis(const std::string& s) {
-  return s == "x" ? 0 : s == "y" ? 1 : 2;
-}
-
 Value run_merge(OpContext& ctx) {
   const size_t n = ctx.input_count();
   if (n == 0) throw OpError("", "mesh.merge needs at least one input");
@@ -45,16 +42,11 @@ Value run_merge(OpContext& ctx) {
 }
 
 OpSpec merge_spec() {
-  OpSpec s;
-  s.name = "mesh.merge";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.merge", 1,
       "All input meshes in one, in input order; attributes missing from some inputs get defaults "
-      "there (face normals, UV 0, white); material slots are kept.";
-  s.inputs = {InputSpec{"in", ValueType::mesh, true, false}};
-  s.output = ValueType::mesh;
-  s.run = run_merge;
-  return s;
+      "there (face normals, UV 0, white); material slots are kept.",
+      {}, run_merge, {InputSpec{"in", ValueType::mesh, true, false}});
 }
 
 Value run_multiply(OpContext& ctx) {
@@ -71,29 +63,24 @@ Value run_multiply(OpContext& ctx) {
 }
 
 OpSpec multiply_spec() {
-  OpSpec s;
-  s.name = "mesh.multiply";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.multiply", 1,
       "Copies of a mesh merged into one, copy k transformed k times by one step (scale, then "
-      "rotate X, Y, Z, then translate); copy 0 is the input.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Integer("copies", 2, 1, 4096, "Number of copies, the input included."),
-      ParamSpec::Vector3("scale", glm::vec3(1.0f), -100.0, 100.0,
-                         "Scale of one step; negative mirrors, zero is an error."),
-      ParamSpec::Vector3("rotate", glm::vec3(0.0f), -360.0, 360.0,
-                         "Rotation of one step in degrees about X, then Y, then Z."),
-      ParamSpec::Vector3("translate", glm::vec3(1.0f, 0.0f, 0.0f), -100000.0, 100000.0,
-                         "Translation of one step, applied last."),
-  };
-  s.run = run_multiply;
-  return s;
+      "rotate X, Y, Z, then translate); copy 0 is the input.",
+      {
+          ParamSpec::Integer("copies", 2, 1, 4096, "Number of copies, the input included."),
+          ParamSpec::Vector3("scale", glm::vec3(1.0f), -100.0, 100.0,
+                             "Scale of one step; negative mirrors, zero is an error."),
+          ParamSpec::Vector3("rotate", glm::vec3(0.0f), -360.0, 360.0,
+                             "Rotation of one step in degrees about X, then Y, then Z."),
+          ParamSpec::Vector3("translate", glm::vec3(1.0f, 0.0f, 0.0f), -100000.0, 100000.0,
+                             "Translation of one step, applied last."),
+      },
+      run_multiply);
 }
 
 Value run_mirror(OpContext& ctx) {
-  const int axis = parse_axis(ctx.param_string("axis"));
+  const int axis = axis_index(ctx, "axis");
   if (!ctx.param_bool("merge")) {
     std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
     mirror_mesh(*mesh, axis);
@@ -107,20 +94,15 @@ Value run_mirror(OpContext& ctx) {
 }
 
 OpSpec mirror_spec() {
-  OpSpec s;
-  s.name = "mesh.mirror";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.mirror", 1,
       "Mirrors a mesh in the plane through the origin across an axis, faces kept front-facing; "
-      "optionally merged after the original (vertices on the plane are not welded).";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Choice("axis", {"x", "y", "z"}, "x", "The axis whose coordinate is negated."),
-      ParamSpec::Boolean("merge", false, "Keep the original and append the mirrored copy."),
-  };
-  s.run = run_mirror;
-  return s;
+      "optionally merged after the original (vertices on the plane are not welded).",
+      {
+          axis_param("axis", "x", "The axis whose coordinate is negated."),
+          ParamSpec::Boolean("merge", false, "Keep the original and append the mirrored copy."),
+      },
+      run_mirror);
 }
 
 Value run_center(OpContext& ctx) {
@@ -133,23 +115,18 @@ Value run_center(OpContext& ctx) {
 }
 
 OpSpec center_spec() {
-  OpSpec s;
-  s.name = "mesh.center";
-  s.version = 1;
-  s.doc =
-      "Translates a mesh so the centre of its bounds, or its vertex centroid, is at the origin.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Choice(
-          "mode", {"bounds", "centroid"}, "bounds",
-          "The centre of the axis-aligned bounds, or the mean of the vertex positions."),
-      ParamSpec::Boolean("x", true, "Center along X."),
-      ParamSpec::Boolean("y", true, "Center along Y."),
-      ParamSpec::Boolean("z", true, "Center along Z."),
-  };
-  s.run = run_center;
-  return s;
+  return mesh_op_spec(
+      "mesh.center", 1,
+      "Translates a mesh so the centre of its bounds, or its vertex centroid, is at the origin.",
+      {
+          ParamSpec::Choice(
+              "mode", {"bounds", "centroid"}, "bounds",
+              "The centre of the axis-aligned bounds, or the mean of the vertex positions."),
+          ParamSpec::Boolean("x", true, "Center along X."),
+          ParamSpec::Boolean("y", true, "Center along Y."),
+          ParamSpec::Boolean("z", true, "Center along Z."),
+      },
+      run_center);
 }
 
 const OpRegistration merge_reg{merge_spec()};

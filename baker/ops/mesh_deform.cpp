@@ -4,6 +4,7 @@
 
 #include "baker/mesh/deform.h"
 #include "baker/mesh/select.h"
+#include "baker/ops/mesh_params.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 #include "baker/texture/sample.h"
@@ -12,80 +13,62 @@
 namespace kiln {
 namespace {
 
-int parse_axis(const std::string& s) {
-  return s == "x" ? 0 : s == "y" ? 1 : 2;
-}
-
-ParamSpec selection_param() {
-  return ParamSpec::Choice("selection", {"all", "selected"}, "all",
-                           "Move every vertex, or only the selected ones (none when nothing is "
-                           "selected).");
-}
-
-std::vector<uint8_t> mask_of(const OpContext& ctx, const Mesh& mesh) {
-  return vertex_mask_for(mesh, ctx.param_string("selection") == "selected");
+// The deformers move the vertices the selection covers.
+ParamSpec vertex_selection_param() {
+  return selection_param(
+      "Move every vertex, or only the selected ones (none when nothing is selected).");
 }
 
 Value run_bend(OpContext& ctx) {
-  const int axis = parse_axis(ctx.param_string("axis"));
-  const int toward = parse_axis(ctx.param_string("toward"));
+  const int axis = axis_index(ctx, "axis");
+  const int toward = axis_index(ctx, "toward");
   if (axis == toward) throw OpError("toward", "toward must differ from axis");
   const glm::vec2 range = ctx.param_vec2("range");
   if (!(range.y > range.x)) throw OpError("range", "range must run from low to high");
   std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
-  bend_vertices(*mesh, mask_of(ctx, *mesh), axis, toward, ctx.param_float("angle"), range.x,
-                range.y);
+  bend_vertices(*mesh, selection_vertex_mask(ctx, *mesh), axis, toward, ctx.param_float("angle"),
+                range.x, range.y);
   return mesh;
 }
 
 OpSpec bend_spec() {
-  OpSpec s;
-  s.name = "mesh.bend";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.bend", 1,
       "Bends the part of a mesh between two coordinates along an axis into a circular arc, "
-      "continuing straight beyond it; normals follow.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Choice("axis", {"x", "y", "z"}, "y", "The axis the bent part runs along."),
-      ParamSpec::Choice("toward", {"x", "y", "z"}, "x",
-                        "The axis the bend curves towards (positive angles towards +toward)."),
-      ParamSpec::Real("angle", 90.0, -3600.0, 3600.0, "Total bend over the range, in degrees."),
-      ParamSpec::Vector2("range", glm::vec2(-0.5f, 0.5f), -100000.0, 100000.0,
-                         "Low and high coordinate along the axis between which the arc lies."),
-      selection_param(),
-  };
-  s.run = run_bend;
-  return s;
+      "continuing straight beyond it; normals follow.",
+      {
+          axis_param("axis", "y", "The axis the bent part runs along."),
+          axis_param("toward", "x",
+                     "The axis the bend curves towards (positive angles towards +toward)."),
+          ParamSpec::Real("angle", 90.0, -3600.0, 3600.0, "Total bend over the range, in degrees."),
+          ParamSpec::Vector2("range", glm::vec2(-0.5f, 0.5f), -100000.0, 100000.0,
+                             "Low and high coordinate along the axis between which the arc lies."),
+          vertex_selection_param(),
+      },
+      run_bend);
 }
 
 Value run_twist(OpContext& ctx) {
   std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
-  twist_vertices(*mesh, mask_of(ctx, *mesh), parse_axis(ctx.param_string("axis")),
+  twist_vertices(*mesh, selection_vertex_mask(ctx, *mesh), axis_index(ctx, "axis"),
                  ctx.param_float("degrees_per_unit"), ctx.param_vec3("center"));
   return mesh;
 }
 
 OpSpec twist_spec() {
-  OpSpec s;
-  s.name = "mesh.twist";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.twist", 1,
       "Rotates vertices about an axis by an angle growing along it, keeping their distance to "
-      "the axis; normals follow.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Choice("axis", {"x", "y", "z"}, "y", "The twist axis."),
-      ParamSpec::Real("degrees_per_unit", 90.0, -36000.0, 36000.0,
-                      "Rotation per unit along the axis, counter-clockwise seen from +axis."),
-      ParamSpec::Vector3("center", glm::vec3(0.0f), -100000.0, 100000.0,
-                         "A point on the axis, where the rotation is zero."),
-      selection_param(),
-  };
-  s.run = run_twist;
-  return s;
+      "the axis; normals follow.",
+      {
+          axis_param("axis", "y", "The twist axis."),
+          ParamSpec::Real("degrees_per_unit", 90.0, -36000.0, 36000.0,
+                          "Rotation per unit along the axis, counter-clockwise seen from +axis."),
+          ParamSpec::Vector3("center", glm::vec3(0.0f), -100000.0, 100000.0,
+                             "A point on the axis, where the rotation is zero."),
+          vertex_selection_param(),
+      },
+      run_twist);
 }
 
 Value run_noise(OpContext& ctx) {
@@ -98,34 +81,30 @@ Value run_noise(OpContext& ctx) {
   p.per_axis = ctx.param_string("direction") == "axes";
   p.axes = ctx.param_vec3("axes");
   std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
-  noise_vertices(*mesh, mask_of(ctx, *mesh), p);
+  noise_vertices(*mesh, selection_vertex_mask(ctx, *mesh), p);
   return mesh;
 }
 
 OpSpec noise_spec() {
-  OpSpec s;
-  s.name = "mesh.noise";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.noise", 1,
       "Displaces vertices by 3D gradient (Perlin) noise of their position, along their normals or "
-      "per axis; normals follow.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Choice("direction", {"normal", "axes"}, "normal",
-                        "Along each vertex's mean normal, or along X, Y, Z with three noises."),
-      ParamSpec::Real("amplitude", 0.1, -10000.0, 10000.0, "Largest displacement, about."),
-      ParamSpec::Real("frequency", 2.0, 0.0001, 10000.0,
-                      "Noise cells per unit at the first octave."),
-      ParamSpec::Integer("octaves", 3, 1, 12, "Noise layers, each at twice the frequency."),
-      ParamSpec::Real("persistence", 0.5, 0.0, 1.0, "Weight factor from one octave to the next."),
-      ParamSpec::Integer("seed", 0, 0, 2147483647, "Seed of the noise."),
-      ParamSpec::Vector3("axes", glm::vec3(1.0f), -100.0, 100.0,
-                         "axes: amplitude factor per axis."),
-      selection_param(),
-  };
-  s.run = run_noise;
-  return s;
+      "per axis; normals follow.",
+      {
+          ParamSpec::Choice("direction", {"normal", "axes"}, "normal",
+                            "Along each vertex's mean normal, or along X, Y, Z with three noises."),
+          ParamSpec::Real("amplitude", 0.1, -10000.0, 10000.0, "Largest displacement, about."),
+          ParamSpec::Real("frequency", 2.0, 0.0001, 10000.0,
+                          "Noise cells per unit at the first octave."),
+          ParamSpec::Integer("octaves", 3, 1, 12, "Noise layers, each at twice the frequency."),
+          ParamSpec::Real("persistence", 0.5, 0.0, 1.0,
+                          "Weight factor from one octave to the next."),
+          ParamSpec::Integer("seed", 0, 0, 2147483647, "Seed of the noise."),
+          ParamSpec::Vector3("axes", glm::vec3(1.0f), -100.0, 100.0,
+                             "axes: amplitude factor per axis."),
+          vertex_selection_param(),
+      },
+      run_noise);
 }
 
 Value run_displace(OpContext& ctx) {
@@ -152,28 +131,24 @@ Value run_displace(OpContext& ctx) {
   std::vector<float> offsets(mesh->vertex_count(), 0.0f);
   for (size_t v = 0; v < offsets.size(); ++v)
     if (count[v]) offsets[v] = amount * (float(sum[v] / count[v]) - mid);
-  displace_vertices(*mesh, mask_of(ctx, *mesh), offsets);
+  displace_vertices(*mesh, selection_vertex_mask(ctx, *mesh), offsets);
   return mesh;
 }
 
 OpSpec displace_spec() {
-  OpSpec s;
-  s.name = "mesh.displace";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.displace", 1,
       "Moves vertices along their mean normal by amount * (texture value - midpoint), the texture "
-      "read at the corners' first UVs (wrapping, bilinear) and averaged per vertex.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}, InputSpec{"texture", ValueType::texture}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Real("amount", 0.1, -10000.0, 10000.0, "Displacement per unit of texture value."),
-      ParamSpec::Real("midpoint", 0.5, 0.0, 1.0, "The texture value that does not move."),
-      ParamSpec::Choice("channel", {"red", "green", "blue", "alpha"}, "red",
-                        "The texture channel read as height."),
-      selection_param(),
-  };
-  s.run = run_displace;
-  return s;
+      "read at the corners' first UVs (wrapping, bilinear) and averaged per vertex.",
+      {
+          ParamSpec::Real("amount", 0.1, -10000.0, 10000.0,
+                          "Displacement per unit of texture value."),
+          ParamSpec::Real("midpoint", 0.5, 0.0, 1.0, "The texture value that does not move."),
+          ParamSpec::Choice("channel", {"red", "green", "blue", "alpha"}, "red",
+                            "The texture channel read as height."),
+          vertex_selection_param(),
+      },
+      run_displace, {InputSpec{"in", ValueType::mesh}, InputSpec{"texture", ValueType::texture}});
 }
 
 const OpRegistration bend_reg{bend_spec()};

@@ -9,22 +9,15 @@
 
 #include "baker/mesh/face_geometry.h"
 #include "baker/mesh/weld.h"
+#include "baker/ops/mesh_params.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 #include "formats/gltf/gltf_import.h"
+#include "formats/io/read_file.h"
 #include "formats/obj/obj_reader.h"
 
 namespace kiln {
 namespace {
-
-// "s" in double quotes, for messages (built with += to keep GCC 12's
-// -Wrestrict false positive on literal + string away).
-std::string in_quotes(std::string_view s) {
-  std::string q = "\"";
-  q += s;
-  q += '"';
-  return q;
-}
 
 // glTF vertices become mesh vertices one to one (the file splits them at
 // every seam); attributes some primitives lack get neutral values.
@@ -135,19 +128,17 @@ Value run_import(OpContext& ctx) {
 }
 
 OpSpec import_spec() {
-  OpSpec s;
-  s.name = "mesh.import";
-  s.version = 1;
-  s.doc = "Reads a glTF (.gltf, .glb) or OBJ file; welds by exact position to recover topology.";
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Path("file", "mesh.glb",
-                      "Mesh file relative to the project file: .gltf, .glb or .obj."),
-      ParamSpec::Boolean("weld", true,
-                         "Merge vertices at exactly the same position; seams stay in the corners."),
-  };
-  s.run = run_import;
-  return s;
+  return mesh_op_spec(
+      "mesh.import", 1,
+      "Reads a glTF (.gltf, .glb) or OBJ file; welds by exact position to recover topology.",
+      {
+          ParamSpec::Path("file", "mesh.glb",
+                          "Mesh file relative to the project file: .gltf, .glb or .obj."),
+          ParamSpec::Boolean(
+              "weld", true,
+              "Merge vertices at exactly the same position; seams stay in the corners."),
+      },
+      run_import, {});
 }
 
 const OpRegistration import_reg{import_spec()};

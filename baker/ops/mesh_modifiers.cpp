@@ -7,6 +7,7 @@
 #include "baker/mesh/select.h"
 #include "baker/mesh/transform.h"
 #include "baker/mesh/triangulate.h"
+#include "baker/ops/mesh_params.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 
@@ -32,14 +33,13 @@ Value run_transform(OpContext& ctx) {
   if (!std::isnormal(glm::determinant(glm::mat3(m))))
     throw OpError("scale", "scale must be non-zero on every axis");
   std::shared_ptr<Mesh> mesh = ctx.take_as<Mesh>(0);
-  const bool only_selected = ctx.param_string("selection") == "selected";
-  const std::vector<uint8_t> mask = vertex_mask_for(*mesh, only_selected);
+  const std::vector<uint8_t> mask = selection_vertex_mask(ctx, *mesh);
   const glm::vec3 pivot = ctx.param_string("pivot_mode") == "bounds_center"
                               ? masked_bounds_center(*mesh, mask)
                               : ctx.param_vec3("pivot");
   const glm::mat4 id(1.0f);
   const glm::mat4 about = glm::translate(id, pivot) * m * glm::translate(id, -pivot);
-  if (only_selected)
+  if (only_selected(ctx))
     transform_vertices(*mesh, about, mask);
   else
     transform_mesh(*mesh, about);
@@ -47,33 +47,28 @@ Value run_transform(OpContext& ctx) {
 }
 
 OpSpec transform_spec() {
-  OpSpec s;
-  s.name = "mesh.transform";
   // 2: tangents, second UVs and colours follow the transform and a mirror's winding flip.
-  s.version = 2;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.transform", 2,
       "Scales, rotates (X, then Y, then Z) and translates a mesh or its selected vertices about "
-      "a pivot; mirroring the whole mesh keeps faces front.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Vector3("scale", glm::vec3(1.0f), -10000.0, 10000.0,
-                         "Scale per axis, applied first; negative mirrors, zero is an error."),
-      ParamSpec::Vector3("rotate", glm::vec3(0.0f), -360.0, 360.0,
-                         "Rotation in degrees about X, then Y, then Z."),
-      ParamSpec::Vector3("translate", glm::vec3(0.0f), -100000.0, 100000.0,
-                         "Translation, applied last."),
-      ParamSpec::Choice("selection", {"all", "selected"}, "all",
-                        "Transform every vertex, or only the selected ones (nothing when none is "
-                        "selected; the winding is kept even when mirroring)."),
-      ParamSpec::Choice("pivot_mode", {"point", "bounds_center"}, "point",
-                        "Scale and rotate about `pivot`, or about the centre of the bounds of the "
-                        "vertices being transformed."),
-      ParamSpec::Vector3("pivot", glm::vec3(0.0f), -100000.0, 100000.0,
-                         "point: the fixed point of scaling and rotation."),
-  };
-  s.run = run_transform;
-  return s;
+      "a pivot; mirroring the whole mesh keeps faces front.",
+      {
+          ParamSpec::Vector3("scale", glm::vec3(1.0f), -10000.0, 10000.0,
+                             "Scale per axis, applied first; negative mirrors, zero is an error."),
+          ParamSpec::Vector3("rotate", glm::vec3(0.0f), -360.0, 360.0,
+                             "Rotation in degrees about X, then Y, then Z."),
+          ParamSpec::Vector3("translate", glm::vec3(0.0f), -100000.0, 100000.0,
+                             "Translation, applied last."),
+          selection_param("Transform every vertex, or only the selected ones (nothing when none is "
+                          "selected; the winding is kept even when mirroring)."),
+          ParamSpec::Choice(
+              "pivot_mode", {"point", "bounds_center"}, "point",
+              "Scale and rotate about `pivot`, or about the centre of the bounds of the "
+              "vertices being transformed."),
+          ParamSpec::Vector3("pivot", glm::vec3(0.0f), -100000.0, 100000.0,
+                             "point: the fixed point of scaling and rotation."),
+      },
+      run_transform);
 }
 
 Value run_triangulate(OpContext& ctx) {
@@ -83,16 +78,11 @@ Value run_triangulate(OpContext& ctx) {
 }
 
 OpSpec triangulate_spec() {
-  OpSpec s;
-  s.name = "mesh.triangulate";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.triangulate", 1,
       "Splits every face of more than three corners into triangles covering the same area (a fan "
-      "when convex, ear clipping otherwise), keeping corner attributes, material and selection.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.run = run_triangulate;
-  return s;
+      "when convex, ear clipping otherwise), keeping corner attributes, material and selection.",
+      {}, run_triangulate);
 }
 
 const OpRegistration transform_reg{transform_spec()};

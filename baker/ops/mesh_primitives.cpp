@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "baker/mesh/primitives.h"
+#include "baker/ops/mesh_params.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 
@@ -59,18 +60,15 @@ Value run_grid(OpContext& ctx) {
 }
 
 OpSpec grid_spec() {
-  OpSpec s;
-  s.name = "mesh.grid";
-  s.version = 1;
-  s.doc = "An open flat grid in the XZ plane facing +Y, centred on the origin, UVs over [0, 1].";
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Vector2("size", glm::vec2(1.0f), 0.0001, 10000.0, "Extent along X and Z."),
-      ParamSpec::Vector2("segments", glm::vec2(1.0f), 1.0, 4096.0,
-                         "Quads along X and Z (whole numbers)."),
-  };
-  s.run = run_grid;
-  return s;
+  return mesh_op_spec(
+      "mesh.grid", 1,
+      "An open flat grid in the XZ plane facing +Y, centred on the origin, UVs over [0, 1].",
+      {
+          ParamSpec::Vector2("size", glm::vec2(1.0f), 0.0001, 10000.0, "Extent along X and Z."),
+          ParamSpec::Vector2("segments", glm::vec2(1.0f), 1.0, 4096.0,
+                             "Quads along X and Z (whole numbers)."),
+      },
+      run_grid, {});
 }
 
 Value run_cube(OpContext& ctx) {
@@ -82,18 +80,16 @@ Value run_cube(OpContext& ctx) {
 }
 
 OpSpec cube_spec() {
-  OpSpec s;
-  s.name = "mesh.cube";
-  s.version = 1;
-  s.doc = "A closed box centred on the origin, flat-shaded, each side UV-mapped to [0, 1].";
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Vector3("size", glm::vec3(1.0f), 0.0001, 10000.0, "Edge lengths along X, Y, Z."),
-      ParamSpec::Vector3("segments", glm::vec3(1.0f), 1.0, 1024.0,
-                         "Quads along the X, Y and Z edges (whole numbers; one for all)."),
-  };
-  s.run = run_cube;
-  return s;
+  return mesh_op_spec(
+      "mesh.cube", 1,
+      "A closed box centred on the origin, flat-shaded, each side UV-mapped to [0, 1].",
+      {
+          ParamSpec::Vector3("size", glm::vec3(1.0f), 0.0001, 10000.0,
+                             "Edge lengths along X, Y, Z."),
+          ParamSpec::Vector3("segments", glm::vec3(1.0f), 1.0, 1024.0,
+                             "Quads along the X, Y and Z edges (whole numbers; one for all)."),
+      },
+      run_cube, {});
 }
 
 Value run_sphere(OpContext& ctx) {
@@ -102,18 +98,14 @@ Value run_sphere(OpContext& ctx) {
 }
 
 OpSpec sphere_spec() {
-  OpSpec s;
-  s.name = "mesh.sphere";
-  s.version = 1;
-  s.doc = "A closed UV sphere centred on the origin, poles on Y, smooth normals.";
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Real("radius", 0.5, 0.0001, 10000.0, "Radius."),
-      ParamSpec::Integer("segments", 32, 3, 1024, "Vertices around each ring."),
-      ParamSpec::Integer("rings", 16, 2, 512, "Bands from pole to pole."),
-  };
-  s.run = run_sphere;
-  return s;
+  return mesh_op_spec("mesh.sphere", 1,
+                      "A closed UV sphere centred on the origin, poles on Y, smooth normals.",
+                      {
+                          ParamSpec::Real("radius", 0.5, 0.0001, 10000.0, "Radius."),
+                          ParamSpec::Integer("segments", 32, 3, 1024, "Vertices around each ring."),
+                          ParamSpec::Integer("rings", 16, 2, 512, "Bands from pole to pole."),
+                      },
+                      run_sphere, {});
 }
 
 Value run_icosphere(OpContext& ctx) {
@@ -121,18 +113,16 @@ Value run_icosphere(OpContext& ctx) {
 }
 
 OpSpec icosphere_spec() {
-  OpSpec s;
-  s.name = "mesh.icosphere";
-  s.version = 1;
-  s.doc = "A closed geodesic sphere: a subdivided icosahedron, smooth normals, UVs on its net.";
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Real("radius", 0.5, 0.0001, 10000.0, "Radius."),
-      ParamSpec::Integer("level", 2, 0, 8,
-                         "Subdivisions: 20 * 4^level triangles (level 8: 1.3M, under the cap)."),
-  };
-  s.run = run_icosphere;
-  return s;
+  return mesh_op_spec(
+      "mesh.icosphere", 1,
+      "A closed geodesic sphere: a subdivided icosahedron, smooth normals, UVs on its net.",
+      {
+          ParamSpec::Real("radius", 0.5, 0.0001, 10000.0, "Radius."),
+          ParamSpec::Integer(
+              "level", 2, 0, 8,
+              "Subdivisions: 20 * 4^level triangles (level 8: 1.3M, under the cap)."),
+      },
+      run_icosphere, {});
 }
 
 // mesh.cylinder and mesh.cone: the cone has a top radius (0 for an apex).
@@ -174,25 +164,17 @@ std::vector<ParamSpec> cylinder_params(bool cone) {
 }
 
 OpSpec cylinder_spec() {
-  OpSpec s;
-  s.name = "mesh.cylinder";
-  s.version = 1;
-  s.doc = "A cylinder along Y centred on the origin; capped it is closed, a partial arc a wedge.";
-  s.output = ValueType::mesh;
-  s.params = cylinder_params(false);
-  s.run = [](OpContext& ctx) { return run_cylinder(ctx, false); };
-  return s;
+  return mesh_op_spec(
+      "mesh.cylinder", 1,
+      "A cylinder along Y centred on the origin; capped it is closed, a partial arc a wedge.",
+      cylinder_params(false), [](OpContext& ctx) { return run_cylinder(ctx, false); }, {});
 }
 
 OpSpec cone_spec() {
-  OpSpec s;
-  s.name = "mesh.cone";
-  s.version = 1;
-  s.doc = "A cone or frustum along Y centred on the origin, apex (one vertex) at the top.";
-  s.output = ValueType::mesh;
-  s.params = cylinder_params(true);
-  s.run = [](OpContext& ctx) { return run_cylinder(ctx, true); };
-  return s;
+  return mesh_op_spec(
+      "mesh.cone", 1,
+      "A cone or frustum along Y centred on the origin, apex (one vertex) at the top.",
+      cylinder_params(true), [](OpContext& ctx) { return run_cylinder(ctx, true); }, {});
 }
 
 Value run_torus(OpContext& ctx) {
@@ -207,23 +189,20 @@ Value run_torus(OpContext& ctx) {
 }
 
 OpSpec torus_spec() {
-  OpSpec s;
-  s.name = "mesh.torus";
-  s.version = 1;
-  s.doc = "A torus around Y centred on the origin; closed (genus 1), a partial arc an open tube.";
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Real("major_radius", 0.5, 0.0001, 10000.0, "Radius of the ring."),
-      ParamSpec::Real("minor_radius", 0.125, 0.0001, 10000.0, "Radius of the tube."),
-      ParamSpec::Integer("facets", 16, 3, 4096, "Quads around the tube."),
-      ParamSpec::Integer("slices", 32, 1, 4096,
-                         "Quads along the ring (at least 3 for a full ring)."),
-      ParamSpec::Real("phase", 0.0, -360.0, 360.0,
-                      "Degrees the tube's vertices turn, from the outer equator towards +Y."),
-      ParamSpec::Real("arc", 360.0, 0.01, 360.0, "Degrees of the ring covered, from +Z."),
-  };
-  s.run = run_torus;
-  return s;
+  return mesh_op_spec(
+      "mesh.torus", 1,
+      "A torus around Y centred on the origin; closed (genus 1), a partial arc an open tube.",
+      {
+          ParamSpec::Real("major_radius", 0.5, 0.0001, 10000.0, "Radius of the ring."),
+          ParamSpec::Real("minor_radius", 0.125, 0.0001, 10000.0, "Radius of the tube."),
+          ParamSpec::Integer("facets", 16, 3, 4096, "Quads around the tube."),
+          ParamSpec::Integer("slices", 32, 1, 4096,
+                             "Quads along the ring (at least 3 for a full ring)."),
+          ParamSpec::Real("phase", 0.0, -360.0, 360.0,
+                          "Degrees the tube's vertices turn, from the outer equator towards +Y."),
+          ParamSpec::Real("arc", 360.0, 0.01, 360.0, "Degrees of the ring covered, from +Z."),
+      },
+      run_torus, {});
 }
 
 Value run_disc(OpContext& ctx) {
@@ -237,20 +216,17 @@ Value run_disc(OpContext& ctx) {
 }
 
 OpSpec disc_spec() {
-  OpSpec s;
-  s.name = "mesh.disc";
-  s.version = 1;
-  s.doc = "An open flat disc or annulus in the XZ plane facing +Y, centred on the origin.";
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Real("radius", 0.5, 0.0001, 10000.0, "Outer radius."),
-      ParamSpec::Real("inner_radius", 0.0, 0.0, 10000.0,
-                      "Inner radius: 0 for a disc, else an annulus (less than radius)."),
-      ParamSpec::Integer("facets", 32, 3, 4096, "Segments around."),
-      ParamSpec::Integer("rings", 1, 1, 4096, "Bands from the inner to the outer radius."),
-  };
-  s.run = run_disc;
-  return s;
+  return mesh_op_spec(
+      "mesh.disc", 1,
+      "An open flat disc or annulus in the XZ plane facing +Y, centred on the origin.",
+      {
+          ParamSpec::Real("radius", 0.5, 0.0001, 10000.0, "Outer radius."),
+          ParamSpec::Real("inner_radius", 0.0, 0.0, 10000.0,
+                          "Inner radius: 0 for a disc, else an annulus (less than radius)."),
+          ParamSpec::Integer("facets", 32, 3, 4096, "Segments around."),
+          ParamSpec::Integer("rings", 1, 1, 4096, "Bands from the inner to the outer radius."),
+      },
+      run_disc, {});
 }
 
 const OpRegistration grid_reg{grid_spec()};

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "baker/mesh/select.h"
+#include "baker/ops/mesh_params.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 
@@ -70,45 +71,43 @@ Value run_select(OpContext& ctx) {
 }
 
 OpSpec select_spec() {
-  OpSpec s;
-  s.name = "mesh.select";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.select", 1,
       "Selects faces or vertices by a rule and combines that with the current selection; selecting "
-      "faces selects their vertices, selecting vertices selects the faces they cover entirely.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Choice("mode",
-                        {"all", "none", "invert", "box", "sphere", "normal", "random", "material",
-                         "grow", "shrink"},
-                        "all",
-                        "Rule: everything, nothing, the current selection inverted, face centroids "
-                        "or vertices in a box or sphere, faces facing a direction (vertices: any "
-                        "adjacent face), random, by material slot, or the current selection grown "
-                        "or shrunk by rings of neighbours sharing a vertex (vertices: an edge)."),
-      ParamSpec::Choice("target", {"faces", "vertices"}, "faces",
-                        "Whether the rule picks faces or vertices."),
-      ParamSpec::Choice("combine", {"replace", "add", "subtract", "intersect"}, "replace",
-                        "How the rule's picks combine with the current selection of the target."),
-      ParamSpec::Vector3("min", glm::vec3(-0.5f), -100000.0, 100000.0,
-                         "box: lowest corner (inclusive)."),
-      ParamSpec::Vector3("max", glm::vec3(0.5f), -100000.0, 100000.0,
-                         "box: highest corner (inclusive)."),
-      ParamSpec::Vector3("center", glm::vec3(0.0f), -100000.0, 100000.0, "sphere: centre."),
-      ParamSpec::Real("radius", 0.5, 0.0, 100000.0, "sphere: radius (inclusive)."),
-      ParamSpec::Vector3("direction", glm::vec3(0.0f, 1.0f, 0.0f), -1.0, 1.0,
-                         "normal: the direction faces should face; normalised, not zero."),
-      ParamSpec::Real("angle", 45.0, 0.0, 180.0,
-                      "normal: largest angle in degrees between a face normal and the direction."),
-      ParamSpec::Integer("seed", 0, 0, 2147483647, "random: seed of the portable sequence."),
-      ParamSpec::Real("percentage", 50.0, 0.0, 100.0,
-                      "random: chance in percent that each face or vertex is picked."),
-      ParamSpec::Integer("slot", 0, 0, 65535, "material: the material slot to pick."),
-      ParamSpec::Integer("rings", 1, 1, 64, "grow, shrink: how many rings of neighbours."),
-  };
-  s.run = run_select;
-  return s;
+      "faces selects their vertices, selecting vertices selects the faces they cover entirely.",
+      {
+          ParamSpec::Choice(
+              "mode",
+              {"all", "none", "invert", "box", "sphere", "normal", "random", "material", "grow",
+               "shrink"},
+              "all",
+              "Rule: everything, nothing, the current selection inverted, face centroids "
+              "or vertices in a box or sphere, faces facing a direction (vertices: any "
+              "adjacent face), random, by material slot, or the current selection grown "
+              "or shrunk by rings of neighbours sharing a vertex (vertices: an edge)."),
+          ParamSpec::Choice("target", {"faces", "vertices"}, "faces",
+                            "Whether the rule picks faces or vertices."),
+          ParamSpec::Choice(
+              "combine", {"replace", "add", "subtract", "intersect"}, "replace",
+              "How the rule's picks combine with the current selection of the target."),
+          ParamSpec::Vector3("min", glm::vec3(-0.5f), -100000.0, 100000.0,
+                             "box: lowest corner (inclusive)."),
+          ParamSpec::Vector3("max", glm::vec3(0.5f), -100000.0, 100000.0,
+                             "box: highest corner (inclusive)."),
+          ParamSpec::Vector3("center", glm::vec3(0.0f), -100000.0, 100000.0, "sphere: centre."),
+          ParamSpec::Real("radius", 0.5, 0.0, 100000.0, "sphere: radius (inclusive)."),
+          ParamSpec::Vector3("direction", glm::vec3(0.0f, 1.0f, 0.0f), -1.0, 1.0,
+                             "normal: the direction faces should face; normalised, not zero."),
+          ParamSpec::Real(
+              "angle", 45.0, 0.0, 180.0,
+              "normal: largest angle in degrees between a face normal and the direction."),
+          ParamSpec::Integer("seed", 0, 0, 2147483647, "random: seed of the portable sequence."),
+          ParamSpec::Real("percentage", 50.0, 0.0, 100.0,
+                          "random: chance in percent that each face or vertex is picked."),
+          ParamSpec::Integer("slot", 0, 0, 65535, "material: the material slot to pick."),
+          ParamSpec::Integer("rings", 1, 1, 64, "grow, shrink: how many rings of neighbours."),
+      },
+      run_select);
 }
 
 Value run_delete(OpContext& ctx) {
@@ -118,16 +117,11 @@ Value run_delete(OpContext& ctx) {
 }
 
 OpSpec delete_spec() {
-  OpSpec s;
-  s.name = "mesh.delete";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.delete", 1,
       "Removes the selected faces and the vertices left unused, then clears the selection; with "
-      "nothing selected the mesh is unchanged.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.run = run_delete;
-  return s;
+      "nothing selected the mesh is unchanged.",
+      {}, run_delete);
 }
 
 const OpRegistration select_reg{select_spec()};

@@ -6,6 +6,7 @@
 #include "baker/mesh/normals.h"
 #include "baker/mesh/tangents.h"
 #include "baker/mesh/weld.h"
+#include "baker/ops/mesh_params.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 
@@ -19,20 +20,15 @@ Value run_weld(OpContext& ctx) {
 }
 
 OpSpec weld_spec() {
-  OpSpec s;
-  s.name = "mesh.weld";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.weld", 1,
       "Merges vertices closer than epsilon (0: identical positions) into the lowest-index one; "
-      "corner attributes keep their seams, collapsed faces are removed.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Real("epsilon", 0.0, 0.0, 1000.0,
-                      "Merge distance; 0 merges only vertices at exactly the same position."),
-  };
-  s.run = run_weld;
-  return s;
+      "corner attributes keep their seams, collapsed faces are removed.",
+      {
+          ParamSpec::Real("epsilon", 0.0, 0.0, 1000.0,
+                          "Merge distance; 0 merges only vertices at exactly the same position."),
+      },
+      run_weld);
 }
 
 Value run_normals(OpContext& ctx) {
@@ -51,24 +47,19 @@ Value run_normals(OpContext& ctx) {
 }
 
 OpSpec normals_spec() {
-  OpSpec s;
-  s.name = "mesh.normals";
-  s.version = 2;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.normals", 2,
       "Recomputes corner normals: flat, or angle-weighted and smooth across edges below the "
-      "smoothing angle; drops tangents.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Choice("mode", {"smooth", "flat"}, "smooth",
-                        "flat: each face its own normal; smooth: shared across soft edges."),
-      ParamSpec::Real("angle", 30.0, 0.0, 180.0,
-                      "Smooth mode: edges whose faces meet at more than this many degrees stay "
-                      "hard; 180 smooths every edge."),
-      ParamSpec::Boolean("creases", true, "Smooth mode: creased edges (weight > 0) stay hard."),
-  };
-  s.run = run_normals;
-  return s;
+      "smoothing angle; drops tangents.",
+      {
+          ParamSpec::Choice("mode", {"smooth", "flat"}, "smooth",
+                            "flat: each face its own normal; smooth: shared across soft edges."),
+          ParamSpec::Real("angle", 30.0, 0.0, 180.0,
+                          "Smooth mode: edges whose faces meet at more than this many degrees stay "
+                          "hard; 180 smooths every edge."),
+          ParamSpec::Boolean("creases", true, "Smooth mode: creased edges (weight > 0) stay hard."),
+      },
+      run_normals);
 }
 
 Value run_tangents(OpContext& ctx) {
@@ -84,16 +75,11 @@ Value run_tangents(OpContext& ctx) {
 }
 
 OpSpec tangents_spec() {
-  OpSpec s;
-  s.name = "mesh.tangents";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.tangents", 1,
       "Computes corner tangents by MikkTSpace from the normals and first UVs, so normal maps baked "
-      "elsewhere shade correctly; needs both.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.run = run_tangents;
-  return s;
+      "elsewhere shade correctly; needs both.",
+      {}, run_tangents);
 }
 
 const OpRegistration weld_reg{weld_spec()};

@@ -15,17 +15,10 @@
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include "formats/io/read_file.h"
+
 namespace kiln {
 namespace {
-
-// "s" in double quotes, for messages (built with += to keep GCC 12's
-// -Wrestrict false positive on literal + string away).
-std::string in_quotes(std::string_view s) {
-  std::string q = "\"";
-  q += s;
-  q += '"';
-  return q;
-}
 
 using tinygltf::Accessor;
 using tinygltf::Model;
@@ -327,9 +320,7 @@ class Importer {
 
 ImportedScene read_gltf(const std::filesystem::path& path) {
   const std::string prefix = in_quotes(path.string()) + ": ";
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    fail(prefix + "file does not exist or is not a regular file");
+  require_regular_file(path);
   char magic[4] = {};
   {
     std::ifstream in(path, std::ios::binary);

@@ -2,23 +2,14 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <iterator>
-#include <sstream>
 #include <stdexcept>
 #include <unordered_map>
 
+#include "formats/io/read_file.h"
+
 namespace kiln {
 namespace {
-
-// "s" in double quotes, for messages (built with += to keep GCC 12's
-// -Wrestrict false positive on literal + string away).
-std::string in_quotes(std::string_view s) {
-  std::string q = "\"";
-  q += s;
-  q += '"';
-  return q;
-}
 
 // Past this an index no longer fits the 32-bit corner arrays (kObjNone is
 // reserved).
@@ -183,18 +174,11 @@ ObjMesh parse_obj(std::string_view text) {
 }
 
 ObjMesh read_obj(const std::filesystem::path& path) {
-  const std::string prefix = in_quotes(path.string()) + ": ";
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw std::runtime_error(prefix + "file does not exist or is not a regular file");
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  if (!in && !in.eof()) throw std::runtime_error(prefix + "cannot read the file");
+  const std::string text = read_file_text(path);
   try {
-    return parse_obj(buf.str());
+    return parse_obj(text);
   } catch (const std::runtime_error& e) {
-    throw std::runtime_error(prefix + e.what());
+    throw std::runtime_error(in_quotes(path.string()) + ": " + e.what());
   }
 }
 
