@@ -124,7 +124,7 @@ Value run_displace(OpContext& ctx) {
   for (size_t c = 0; c < mesh->corner_count(); ++c) {
     const glm::vec2 uv = mesh->corner_uv0[c];
     const glm::vec4 s = sample_texture(tex, double(uv.x) * tex.width, double(uv.y) * tex.height,
-                                       SampleFilter::bilinear, SampleEdges::wrap);
+                                       SampleFilter::bilinear, Edges::wrap);
     sum[mesh->corner_vertex[c]] += s[channel];
     ++count[mesh->corner_vertex[c]];
   }

@@ -3,16 +3,11 @@
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "baker/ops/texture_params.h"
 #include "baker/texture/blur.h"
 
 namespace kiln {
 namespace {
-
-BlurEdges blur_edges(const std::string& name) {
-  if (name == "wrap") return BlurEdges::wrap;
-  if (name == "clamp") return BlurEdges::clamp;
-  throw OpError("edges", "unknown edge mode '" + name + "'");
-}
 
 Value run_blur(OpContext& ctx) {
   BlurParams p;
@@ -20,7 +15,7 @@ Value run_blur(OpContext& ctx) {
   p.radius_x = radius.x;
   p.radius_y = radius.y;
   p.passes = ctx.param_int("passes");
-  p.edges = blur_edges(ctx.param_string("edges"));
+  p.edges = edges_param(ctx);
   std::shared_ptr<Texture> tex = ctx.take_as<Texture>(0);
   blur_texture(*tex, p);
   return tex;
@@ -38,8 +33,7 @@ OpSpec blur_spec() {
                          "Box radius in pixels, [x, y] or one number for both (fractional)."),
       ParamSpec::Integer("passes", 3, 1, 5,
                          "Box filters per axis: 1 box, 2 triangle, 3 close to Gaussian."),
-      ParamSpec::Choice("edges", {"wrap", "clamp"}, "wrap",
-                        "Beyond the border: wrap keeps tiling textures tiling, clamp repeats it."),
+      edges_spec(),
   };
   s.run = run_blur;
   return s;

@@ -4,6 +4,7 @@
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "baker/ops/texture_params.h"
 #include "baker/texture/lighting.h"
 #include "baker/texture/normals.h"
 
@@ -20,13 +21,7 @@ Value run_normals(OpContext& ctx) {
     p.source = HeightSource::red;
   else
     throw OpError("source", "unknown height source '" + source + "'");
-  const std::string edges = ctx.param_string("edges");
-  if (edges == "wrap")
-    p.edges = NormalEdges::wrap;
-  else if (edges == "clamp")
-    p.edges = NormalEdges::clamp;
-  else
-    throw OpError("edges", "unknown edge mode '" + edges + "'");
+  p.edges = edges_param(ctx);
   return std::make_shared<Texture>(height_to_normals(ctx.input_as<Texture>(0), p));
 }
 
@@ -42,8 +37,7 @@ OpSpec normals_spec() {
                       "Slope scale: height difference (0..1) per pixel is multiplied by it."),
       ParamSpec::Choice("source", {"luminance", "red"}, "luminance",
                         "Height from the Rec. 709 luminance of the stored RGB, or from red."),
-      ParamSpec::Choice("edges", {"wrap", "clamp"}, "wrap",
-                        "Beyond the border: wrap keeps tiling height maps tiling, clamp repeats."),
+      edges_spec(),
   };
   s.run = run_normals;
   return s;

@@ -4,6 +4,7 @@
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "baker/ops/texture_params.h"
 #include "baker/texture/sharpen.h"
 
 namespace kiln {
@@ -13,13 +14,7 @@ Value run_sharpen(OpContext& ctx) {
   SharpenParams p;
   p.amount = ctx.param_float("amount");
   p.radius = ctx.param_float("radius");
-  const std::string edges = ctx.param_string("edges");
-  if (edges == "wrap")
-    p.edges = BlurEdges::wrap;
-  else if (edges == "clamp")
-    p.edges = BlurEdges::clamp;
-  else
-    throw OpError("edges", "unknown edge mode '" + edges + "'");
+  p.edges = edges_param(ctx);
   std::shared_ptr<Texture> tex = ctx.take_as<Texture>(0);
   sharpen_texture(*tex, p);
   return tex;
@@ -35,8 +30,7 @@ OpSpec sharpen_spec() {
   s.params = {
       ParamSpec::Real("amount", 1.0, 0.0, 20.0, "Strength of the sharpening; 0 changes nothing."),
       ParamSpec::Real("radius", 2.0, 0.0, 256.0, "Radius of the blurred copy in pixels."),
-      ParamSpec::Choice("edges", {"wrap", "clamp"}, "wrap",
-                        "Beyond the border: wrap keeps tiling textures tiling, clamp repeats it."),
+      edges_spec(),
   };
   s.run = run_sharpen;
   return s;

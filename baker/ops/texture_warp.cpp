@@ -7,31 +7,13 @@
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "baker/ops/texture_params.h"
 #include "baker/texture/resize.h"
 #include "baker/texture/sample.h"
 #include "baker/texture/warp.h"
 
 namespace kiln {
 namespace {
-
-SampleEdges edges_param(const OpContext& ctx) {
-  const std::string name = ctx.param_string("edges");
-  SampleEdges e;
-  if (!parse_sample_edges(name, e)) throw OpError("edges", "unknown edge mode '" + name + "'");
-  return e;
-}
-
-SampleFilter filter_param(const OpContext& ctx) {
-  const std::string name = ctx.param_string("filter");
-  SampleFilter f;
-  if (!parse_sample_filter(name, f)) throw OpError("filter", "unknown filter '" + name + "'");
-  return f;
-}
-
-ParamSpec edges_spec() {
-  return ParamSpec::Choice("edges", {"wrap", "clamp"}, "wrap",
-                           "Beyond the border: wrap reads the opposite side, clamp the border.");
-}
 
 ParamSpec filter_spec() {
   return ParamSpec::Choice("filter", {"bilinear", "nearest"}, "bilinear",

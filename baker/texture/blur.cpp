@@ -38,12 +38,6 @@ Box make_box(float radius) {
   return b;
 }
 
-int edge_index(int i, int len, BlurEdges edges) {
-  if (edges == BlurEdges::clamp) return std::clamp(i, 0, len - 1);
-  const int r = i % len;
-  return r < 0 ? r + len : r;
-}
-
 // L interleaved signals of length `len` (sample i of lane k at i * L + k): a
 // row's RGBA, or the RGBA of a block of columns. Each of the two buffers has
 // room for `pad` samples beyond either end, where the edge rule is written out
@@ -61,7 +55,7 @@ struct Line {
   int32_t* start(std::vector<int32_t>& v) { return v.data() + size_t(pad) * L; }
 
   // Fills the padding of `v` from its samples [0, len) by the edge rule.
-  void fill_edges(std::vector<int32_t>& v, BlurEdges edges) {
+  void fill_edges(std::vector<int32_t>& v, Edges edges) {
     int32_t* s = start(v);
     for (int i = 1; i <= pad; ++i) {
       std::copy_n(s + size_t(edge_index(-i, len, edges)) * L, L, s - ptrdiff_t(i) * L);
@@ -120,7 +114,7 @@ void box_pass(const int32_t* __restrict in, int32_t* __restrict out, int len, co
 
 // Runs every pass over line.a (already filled), leaving the result in line.a.
 template <int L>
-void blur_line(Line<L>& line, const Box& box, int passes, BlurEdges edges) {
+void blur_line(Line<L>& line, const Box& box, int passes, Edges edges) {
   for (int p = 0; p < passes; ++p) {
     line.fill_edges(line.a, edges);
     if (box.frac > 0.0f)
@@ -145,7 +139,7 @@ inline uint16_t from_fixed(int32_t v) {
 constexpr int kRowGrain = 8;
 constexpr int kColumnBlock = 8;
 
-void blur_rows(Texture& tex, const Box& box, int passes, BlurEdges edges) {
+void blur_rows(Texture& tex, const Box& box, int passes, Edges edges) {
   auto rows = [&](const tbb::blocked_range<int>& r) {
     Line<4> line(tex.width, box.n);
     const size_t count = size_t(tex.width) * 4;
@@ -160,7 +154,7 @@ void blur_rows(Texture& tex, const Box& box, int passes, BlurEdges edges) {
                     tbb::static_partitioner());
 }
 
-void blur_columns(Texture& tex, const Box& box, int passes, BlurEdges edges) {
+void blur_columns(Texture& tex, const Box& box, int passes, Edges edges) {
   constexpr int L = kColumnBlock * 4;
   const int blocks = (tex.width + kColumnBlock - 1) / kColumnBlock;
   auto columns = [&](const tbb::blocked_range<int>& r) {

@@ -1,21 +1,16 @@
 // Separable blur by iterated box filters.
 #pragma once
 
+#include "baker/texture/edges.h"
 #include "baker/texture/texture.h"
 
 namespace kiln {
-
-// What the filter sees beyond the texture's borders.
-enum class BlurEdges {
-  wrap,  // the opposite side: keeps tiling textures tiling
-  clamp  // the nearest border pixel
-};
 
 struct BlurParams {
   float radius_x = 2.0f;  // pixels; a box covers 2 * radius + 1 pixels
   float radius_y = 2.0f;
   int passes = 3;  // box filters per axis: 1 box, 2 triangle, 3 close to Gaussian
-  BlurEdges edges = BlurEdges::wrap;
+  Edges edges = Edges::wrap;
 };
 
 // Blurs every channel in place, horizontally then vertically. A fractional

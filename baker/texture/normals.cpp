@@ -8,16 +8,6 @@
 #include <tbb/partitioner.h>
 
 namespace kiln {
-namespace {
-
-int edge_index(int i, int len, NormalEdges edges) {
-  if (edges == NormalEdges::clamp) return i < 0 ? 0 : (i >= len ? len - 1 : i);
-  const int r = i % len;
-  return r < 0 ? r + len : r;
-}
-
-}  // namespace
-
 Texture height_to_normals(const Texture& height, const NormalParams& p) {
   const int w = height.width, h = height.height;
   Texture out(w, h);

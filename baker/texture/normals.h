@@ -1,6 +1,7 @@
 // Tangent-space normal maps from height maps.
 #pragma once
 
+#include "baker/texture/edges.h"
 #include "baker/texture/texture.h"
 
 namespace kiln {
@@ -11,16 +12,10 @@ enum class HeightSource {
   red         // the red channel alone
 };
 
-// What the differences see beyond the texture's borders.
-enum class NormalEdges {
-  wrap,  // the opposite side: a tiling height map gives a tiling normal map
-  clamp  // the nearest border pixel
-};
-
 struct NormalParams {
   float strength = 8.0f;  // slope scale: height (0..1) per pixel times strength
   HeightSource source = HeightSource::luminance;
-  NormalEdges edges = NormalEdges::wrap;
+  Edges edges = Edges::wrap;  // wrap: a tiling height map gives a tiling normal map
 };
 
 // A normal map of the height map's size in the glTF convention: +X right,

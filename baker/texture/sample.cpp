@@ -6,18 +6,6 @@
 
 namespace kiln {
 
-bool parse_sample_edges(const std::string& name, SampleEdges& out) {
-  if (name == "wrap") {
-    out = SampleEdges::wrap;
-    return true;
-  }
-  if (name == "clamp") {
-    out = SampleEdges::clamp;
-    return true;
-  }
-  return false;
-}
-
 bool parse_sample_filter(const std::string& name, SampleFilter& out) {
   if (name == "nearest") {
     out = SampleFilter::nearest;
@@ -30,19 +18,13 @@ bool parse_sample_filter(const std::string& name, SampleFilter& out) {
   return false;
 }
 
-int sample_index(int i, int len, SampleEdges edges) {
-  if (edges == SampleEdges::clamp) return std::clamp(i, 0, len - 1);
-  const int r = i % len;
-  return r < 0 ? r + len : r;
-}
-
 namespace {
 
 // Far-away positions are folded (wrap) or pinned (clamp) in double before the
 // conversion to int, which would overflow otherwise.
-int floor_index(double v, int len, SampleEdges edges) {
+int floor_index(double v, int len, Edges edges) {
   const double f = std::floor(v);
-  if (edges == SampleEdges::wrap) {
+  if (edges == Edges::wrap) {
     const double r = f - std::floor(f / len) * len;
     return std::clamp(int(r), 0, len - 1);
   }
@@ -56,20 +38,19 @@ glm::vec4 load(const Texture& tex, int x, int y) {
 
 }  // namespace
 
-glm::vec4 sample_texture(const Texture& tex, double x, double y, SampleFilter filter,
-                         SampleEdges edges) {
+glm::vec4 sample_texture(const Texture& tex, double x, double y, SampleFilter filter, Edges edges) {
   if (!std::isfinite(x) || !std::isfinite(y)) return load(tex, 0, 0);
   const int w = tex.width, h = tex.height;
   if (filter == SampleFilter::nearest) {
-    const int ix = sample_index(floor_index(x, w, edges), w, edges);
-    const int iy = sample_index(floor_index(y, h, edges), h, edges);
+    const int ix = edge_index(floor_index(x, w, edges), w, edges);
+    const int iy = edge_index(floor_index(y, h, edges), h, edges);
     return load(tex, ix, iy);
   }
   const double sx = x - 0.5, sy = y - 0.5;
   const int x0 = floor_index(sx, w, edges), y0 = floor_index(sy, h, edges);
   const float fx = float(sx - std::floor(sx)), fy = float(sy - std::floor(sy));
-  const int xa = sample_index(x0, w, edges), xb = sample_index(x0 + 1, w, edges);
-  const int ya = sample_index(y0, h, edges), yb = sample_index(y0 + 1, h, edges);
+  const int xa = edge_index(x0, w, edges), xb = edge_index(x0 + 1, w, edges);
+  const int ya = edge_index(y0, h, edges), yb = edge_index(y0 + 1, h, edges);
   // Zero weights skip their taps so that a position on a pixel centre returns
   // the stored value bit for bit.
   glm::vec4 top = load(tex, xa, ya), bottom = load(tex, xa, yb);

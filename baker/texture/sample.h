@@ -13,32 +13,22 @@
 
 #include <glm/glm.hpp>
 
+#include "baker/texture/edges.h"
 #include "baker/texture/texture.h"
 
 namespace kiln {
-
-// What a sample beyond the texture's borders reads.
-enum class SampleEdges {
-  wrap,  // the opposite side: keeps tiling textures tiling
-  clamp  // the nearest border pixel
-};
 
 enum class SampleFilter {
   nearest,  // the pixel containing the position
   bilinear  // the four pixels whose centres surround the position, weighted by distance
 };
 
-// Parses "wrap"/"clamp" and "nearest"/"bilinear"; false for any other name.
-bool parse_sample_edges(const std::string& name, SampleEdges& out);
+// Parses "nearest"/"bilinear"; false for any other name.
 bool parse_sample_filter(const std::string& name, SampleFilter& out);
-
-// Maps a pixel index onto [0, len) by the edge rule. len must be >= 1.
-int sample_index(int i, int len, SampleEdges edges);
 
 // RGBA at pixel position (x, y), as described above. The texture must not be
 // empty. Non-finite positions read pixel (0, 0).
-glm::vec4 sample_texture(const Texture& tex, double x, double y, SampleFilter filter,
-                         SampleEdges edges);
+glm::vec4 sample_texture(const Texture& tex, double x, double y, SampleFilter filter, Edges edges);
 
 // Stores a sampled value (in [0, 1], clamped) into a pixel, rounding to nearest.
 inline void store_sample(uint16_t* px, const glm::vec4& v) {

@@ -9,7 +9,7 @@ namespace kiln {
 struct SharpenParams {
   float amount = 1.0f;  // 0 leaves the texture unchanged
   float radius = 2.0f;  // of the blurred copy, pixels (3 box passes)
-  BlurEdges edges = BlurEdges::wrap;
+  Edges edges = Edges::wrap;
 };
 
 // In place: v + amount * (v - blurred v) on the colour channels, rounded to

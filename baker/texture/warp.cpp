@@ -102,7 +102,7 @@ namespace {
 // the others are copied.
 template <class Map>
 Texture radial_warp(const Texture& src, float radius, glm::vec2 centre, SampleFilter filter,
-                    SampleEdges edges, const Map& map) {
+                    Edges edges, const Map& map) {
   Texture out = src;
   if (src.width <= 0 || src.height <= 0) return out;
   const double rad = double(radius) * std::min(src.width, src.height);
@@ -156,7 +156,7 @@ void paste_texture(Texture& bg, const Texture& image, const PasteParams& p) {
       const double ix = (c * qx + s * qy) * isx + 0.5 * wi;
       const double iy = (-s * qx + c * qy) * isy + 0.5 * hi;
       if (!(ix >= 0.0 && ix < wi && iy >= 0.0 && iy < hi)) continue;
-      const glm::vec4 v = sample_texture(image, ix, iy, p.filter, SampleEdges::clamp);
+      const glm::vec4 v = sample_texture(image, ix, iy, p.filter, Edges::clamp);
       if (!(v.a > 0.0f)) continue;
       uint16_t* o = bg.pixel(x, y);
       const float a = std::min(v.a, 1.0f);

@@ -16,7 +16,7 @@ struct TransformParams {
   glm::vec2 centre{0.5f, 0.5f};  // texture units; fixed point of rotate and scale
   int width = 0;                 // output size; 0 keeps the input's
   int height = 0;
-  SampleEdges edges = SampleEdges::wrap;
+  Edges edges = Edges::wrap;
   SampleFilter filter = SampleFilter::bilinear;
 };
 
@@ -27,7 +27,7 @@ Texture transform_texture(const Texture& src, const TransformParams& p);
 
 struct DistortParams {
   float amount = 8.0f;  // largest displacement, in source pixels
-  SampleEdges edges = SampleEdges::wrap;
+  Edges edges = Edges::wrap;
   SampleFilter filter = SampleFilter::bilinear;
 };
 
@@ -42,7 +42,7 @@ struct TwirlParams {
   float angle = 90.0f;           // degrees of rotation at the centre
   float radius = 0.5f;           // texture units of the smaller side
   glm::vec2 centre{0.5f, 0.5f};  // texture units
-  SampleEdges edges = SampleEdges::wrap;
+  Edges edges = Edges::wrap;
   SampleFilter filter = SampleFilter::bilinear;
 };
 
@@ -54,7 +54,7 @@ struct BulgeParams {
   float amount = 0.5f;           // -1..1: positive magnifies the middle, negative pinches
   float radius = 0.5f;           // texture units of the smaller side
   glm::vec2 centre{0.5f, 0.5f};  // texture units
-  SampleEdges edges = SampleEdges::wrap;
+  Edges edges = Edges::wrap;
   SampleFilter filter = SampleFilter::bilinear;
 };
 

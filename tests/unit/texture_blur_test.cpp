@@ -16,13 +16,15 @@
 
 namespace {
 
-using kiln::BlurEdges;
+using kiln::test::max_abs_difference;
+
 using kiln::BlurParams;
+using kiln::Edges;
 using kiln::Texture;
 
 using kiln::test::random_texture;
 
-Texture blurred(Texture t, float rx, float ry, int passes, BlurEdges edges) {
+Texture blurred(Texture t, float rx, float ry, int passes, Edges edges) {
   kiln::blur_texture(t, BlurParams{rx, ry, passes, edges});
   return t;
 }
@@ -36,13 +38,13 @@ std::vector<double> channel_means(const Texture& t) {
 
 // Straightforward convolution with the same kernel (full taps plus fractional
 // outer taps), rounding once per axis like the running-sum implementation.
-void reference_axis(Texture& t, float radius, int passes, BlurEdges edges, bool vertical) {
+void reference_axis(Texture& t, float radius, int passes, Edges edges, bool vertical) {
   if (radius <= 0.0f) return;
   const int n = int(std::floor(radius));
   const double frac = radius - n, weight = 2.0 * n + 1.0 + 2.0 * frac;
   const int len = vertical ? t.height : t.width, lines = vertical ? t.width : t.height;
   auto idx = [&](int i) {
-    if (edges == BlurEdges::clamp) return std::clamp(i, 0, len - 1);
+    if (edges == Edges::clamp) return std::clamp(i, 0, len - 1);
     return ((i % len) + len) % len;
   };
   for (int line = 0; line < lines; ++line)
@@ -65,16 +67,10 @@ void reference_axis(Texture& t, float radius, int passes, BlurEdges edges, bool 
     }
 }
 
-Texture reference_blur(Texture t, float rx, float ry, int passes, BlurEdges edges) {
+Texture reference_blur(Texture t, float rx, float ry, int passes, Edges edges) {
   reference_axis(t, rx, passes, edges, false);
   reference_axis(t, ry, passes, edges, true);
   return t;
-}
-
-int max_abs_difference(const Texture& a, const Texture& b) {
-  int d = 0;
-  for (size_t i = 0; i < a.rgba.size(); ++i) d = std::max(d, std::abs(int(a.rgba[i]) - b.rgba[i]));
-  return d;
 }
 
 TEST(Blur, ConstantImageStaysExactlyConstant) {
@@ -82,7 +78,7 @@ TEST(Blur, ConstantImageStaysExactlyConstant) {
   for (size_t i = 0; i < t.rgba.size(); ++i) t.rgba[i] = uint16_t(12345 + 10000 * (i % 4));
   for (float r : {0.3f, 1.0f, 2.5f, 7.75f, 40.0f})
     for (int passes = 1; passes <= 5; ++passes)
-      for (BlurEdges e : {BlurEdges::wrap, BlurEdges::clamp})
+      for (Edges e : {Edges::wrap, Edges::clamp})
         EXPECT_EQ(blurred(t, r, r * 0.5f, passes, e).rgba, t.rgba) << r << " " << passes;
 }
 
@@ -90,7 +86,7 @@ TEST(Blur, ExtremeConstantsStayExact) {
   for (uint16_t c : {uint16_t(0), uint16_t(1), uint16_t(65534), uint16_t(65535)}) {
     Texture t(19, 11);
     std::fill(t.rgba.begin(), t.rgba.end(), c);
-    EXPECT_EQ(blurred(t, 3.3f, 5.9f, 5, BlurEdges::clamp).rgba, t.rgba) << c;
+    EXPECT_EQ(blurred(t, 3.3f, 5.9f, 5, Edges::clamp).rgba, t.rgba) << c;
   }
 }
 
@@ -98,26 +94,26 @@ TEST(Blur, KeepsTheMeanWithWrappedEdges) {
   const Texture t = random_texture(64, 48, 7);
   const std::vector<double> before = channel_means(t);
   for (float r : {0.5f, 2.0f, 3.7f, 20.0f}) {
-    const std::vector<double> after = channel_means(blurred(t, r, r + 1.0f, 3, BlurEdges::wrap));
+    const std::vector<double> after = channel_means(blurred(t, r, r + 1.0f, 3, Edges::wrap));
     for (int k = 0; k < 4; ++k) EXPECT_NEAR(after[k], before[k], 0.5) << r;
   }
 }
 
 TEST(Blur, RadiusZeroIsIdentity) {
   const Texture t = random_texture(33, 17, 3);
-  EXPECT_EQ(blurred(t, 0.0f, 0.0f, 3, BlurEdges::wrap).rgba, t.rgba);
+  EXPECT_EQ(blurred(t, 0.0f, 0.0f, 3, Edges::wrap).rgba, t.rgba);
   // One axis at zero leaves that axis alone: every column of a vertical-only
   // blur of a horizontal ramp stays as it was.
   Texture ramp(16, 9);
   for (int y = 0; y < 9; ++y)
     for (int x = 0; x < 16; ++x)
       for (int k = 0; k < 4; ++k) ramp.pixel(x, y)[k] = uint16_t(1000 * x);
-  EXPECT_EQ(blurred(ramp, 0.0f, 4.0f, 3, BlurEdges::clamp).rgba, ramp.rgba);
+  EXPECT_EQ(blurred(ramp, 0.0f, 4.0f, 3, Edges::clamp).rgba, ramp.rgba);
 }
 
 TEST(Blur, MatchesDirectConvolution) {
   const Texture t = random_texture(29, 21, 11);
-  for (BlurEdges e : {BlurEdges::wrap, BlurEdges::clamp})
+  for (Edges e : {Edges::wrap, Edges::clamp})
     for (int passes : {1, 2, 3})
       for (float r : {0.25f, 1.0f, 2.6f, 9.0f}) {
         const Texture fast = blurred(t, r, r * 0.7f, passes, e);
@@ -128,7 +124,7 @@ TEST(Blur, MatchesDirectConvolution) {
 
 TEST(Blur, RadiusLargerThanTheTexture) {
   const Texture t = random_texture(5, 3, 5);
-  for (BlurEdges e : {BlurEdges::wrap, BlurEdges::clamp}) {
+  for (Edges e : {Edges::wrap, Edges::clamp}) {
     const Texture fast = blurred(t, 12.5f, 30.0f, 2, e);
     EXPECT_LE(max_abs_difference(fast, reference_blur(t, 12.5f, 30.0f, 2, e)), 1);
   }
@@ -137,7 +133,7 @@ TEST(Blur, RadiusLargerThanTheTexture) {
 TEST(Blur, FractionalRadiusWeighsTheOuterTaps) {
   Texture t(9, 1);
   t.pixel(4, 0)[0] = 40000;
-  const Texture b = blurred(t, 1.5f, 0.0f, 1, BlurEdges::clamp);
+  const Texture b = blurred(t, 1.5f, 0.0f, 1, Edges::clamp);
   // Box of 3 full taps and two half taps: weights 1/4 and 1/8.
   const uint16_t want[9] = {0, 0, 5000, 10000, 10000, 10000, 5000, 0, 0};
   for (int x = 0; x < 9; ++x) EXPECT_EQ(b.pixel(x, 0)[0], want[x]) << x;
@@ -149,8 +145,8 @@ TEST(Blur, WrapAndClampDifferOnlyNearEdges) {
   for (int y = 0; y < 8; ++y)
     for (int x = 0; x < 40; ++x)
       for (int k = 0; k < 4; ++k) t.pixel(x, y)[k] = x < 20 ? 0 : 60000;
-  const Texture w = blurred(t, 3.0f, 3.0f, 3, BlurEdges::wrap);
-  const Texture c = blurred(t, 3.0f, 3.0f, 3, BlurEdges::clamp);
+  const Texture w = blurred(t, 3.0f, 3.0f, 3, Edges::wrap);
+  const Texture c = blurred(t, 3.0f, 3.0f, 3, Edges::clamp);
   EXPECT_GT(w.pixel(0, 4)[0], 10000);
   EXPECT_EQ(c.pixel(0, 4)[0], 0);
   EXPECT_LT(w.pixel(39, 4)[0], 50000);
@@ -162,9 +158,9 @@ TEST(Blur, WrapAndClampDifferOnlyNearEdges) {
 
 TEST(Blur, IndependentOfThreadCount) {
   const Texture t = random_texture(131, 97, 23);  // not multiples of the block sizes
-  const Texture parallel = blurred(t, 5.5f, 3.25f, 3, BlurEdges::wrap);
+  const Texture parallel = blurred(t, 5.5f, 3.25f, 3, Edges::wrap);
   Texture serial;
-  tbb::task_arena(1).execute([&] { serial = blurred(t, 5.5f, 3.25f, 3, BlurEdges::wrap); });
+  tbb::task_arena(1).execute([&] { serial = blurred(t, 5.5f, 3.25f, 3, Edges::wrap); });
   EXPECT_EQ(parallel.rgba, serial.rgba);
 }
 
@@ -194,7 +190,7 @@ TEST(BlurOp, BlursInPlaceThroughTheRegistry) {
   auto out = std::get<std::shared_ptr<Texture>>(kiln::test::run_op(
       "texture.blur", {{"radius", {1.5, 2.0}}, {"edges", "clamp"}}, inputs, "blur"));
   EXPECT_EQ(out.get(), address);
-  EXPECT_EQ(out->rgba, blurred(original, 1.5f, 2.0f, 3, BlurEdges::clamp).rgba);
+  EXPECT_EQ(out->rgba, blurred(original, 1.5f, 2.0f, 3, Edges::clamp).rgba);
 }
 
 }  // namespace

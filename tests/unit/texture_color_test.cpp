@@ -17,18 +17,14 @@
 
 namespace {
 
+using kiln::test::max_abs_difference;
+
 using kiln::ColorMode;
 using kiln::HscbParams;
 using kiln::LevelsParams;
 using kiln::Texture;
 
 using kiln::test::random_texture;
-
-int max_abs_difference(const Texture& a, const Texture& b) {
-  int d = 0;
-  for (size_t i = 0; i < a.rgba.size(); ++i) d = std::max(d, std::abs(int(a.rgba[i]) - b.rgba[i]));
-  return d;
-}
 
 Texture colored(Texture t, ColorMode mode, glm::vec4 c, float amount = 1.0f) {
   kiln::color_texture(t, mode, c, amount);

@@ -18,22 +18,15 @@
 
 namespace {
 
+using kiln::test::max_abs_difference;
+
+using kiln::test::flat_texture;
+
 using kiln::MaskMode;
 using kiln::MergeMode;
 using kiln::Texture;
 
 using kiln::test::random_texture;
-
-Texture flat(int w, int h, uint16_t r, uint16_t g, uint16_t b, uint16_t a) {
-  Texture t(w, h);
-  for (size_t i = 0; i < t.rgba.size(); i += 4) {
-    t.rgba[i] = r;
-    t.rgba[i + 1] = g;
-    t.rgba[i + 2] = b;
-    t.rgba[i + 3] = a;
-  }
-  return t;
-}
 
 Texture merged(Texture base, const Texture& top, MergeMode mode) {
   kiln::merge_into(base, top, mode);
@@ -43,12 +36,6 @@ Texture merged(Texture base, const Texture& top, MergeMode mode) {
 Texture masked(Texture a, const Texture& b, const Texture& m, MaskMode mode) {
   kiln::mask_into(a, b, m, mode);
   return a;
-}
-
-int max_abs_difference(const Texture& a, const Texture& b) {
-  int d = 0;
-  for (size_t i = 0; i < a.rgba.size(); ++i) d = std::max(d, std::abs(int(a.rgba[i]) - b.rgba[i]));
-  return d;
 }
 
 Texture run_merge(const std::string& mode, const std::vector<Texture>& ins) {
@@ -65,8 +52,8 @@ const std::vector<MergeMode> kAllModes = {
 
 TEST(Merge, NeutralTopsAreIdentity) {
   const Texture t = random_texture(37, 23, 1);
-  const Texture black = flat(37, 23, 0, 0, 0, 0);
-  const Texture white = flat(37, 23, 65535, 65535, 65535, 65535);
+  const Texture black = flat_texture(37, 23, 0, 0, 0, 0);
+  const Texture white = flat_texture(37, 23, 65535, 65535, 65535, 65535);
   EXPECT_EQ(merged(t, black, MergeMode::add).rgba, t.rgba);
   EXPECT_EQ(merged(t, black, MergeMode::sub).rgba, t.rgba);
   EXPECT_EQ(merged(t, black, MergeMode::difference).rgba, t.rgba);
@@ -77,7 +64,7 @@ TEST(Merge, NeutralTopsAreIdentity) {
   EXPECT_EQ(merged(t, white, MergeMode::min).rgba, t.rgba);
   // A fully transparent top leaves colour and alpha alone.
   EXPECT_LE(max_abs_difference(merged(t, black, MergeMode::alpha), t), 1);
-  const Texture mid = flat(37, 23, 32768, 32768, 32768, 32768);
+  const Texture mid = flat_texture(37, 23, 32768, 32768, 32768, 32768);
   EXPECT_LE(max_abs_difference(merged(t, mid, MergeMode::brightness), t), 1);
 }
 
@@ -103,13 +90,14 @@ TEST(Merge, OpaqueTopOverAnythingIsTheTop) {
 TEST(Merge, HardlightEndpoints) {
   // Black top gives black, white gives white, mid grey gives the base.
   const Texture t = random_texture(16, 16, 7);
-  EXPECT_EQ(merged(t, flat(16, 16, 0, 0, 0, 0), MergeMode::hardlight).rgba,
-            flat(16, 16, 0, 0, 0, 0).rgba);
-  EXPECT_EQ(merged(t, flat(16, 16, 65535, 65535, 65535, 65535), MergeMode::hardlight).rgba,
-            flat(16, 16, 65535, 65535, 65535, 65535).rgba);
-  EXPECT_LE(max_abs_difference(
-                merged(t, flat(16, 16, 32768, 32768, 32768, 32768), MergeMode::hardlight), t),
-            1);
+  EXPECT_EQ(merged(t, flat_texture(16, 16, 0, 0, 0, 0), MergeMode::hardlight).rgba,
+            flat_texture(16, 16, 0, 0, 0, 0).rgba);
+  EXPECT_EQ(merged(t, flat_texture(16, 16, 65535, 65535, 65535, 65535), MergeMode::hardlight).rgba,
+            flat_texture(16, 16, 65535, 65535, 65535, 65535).rgba);
+  EXPECT_LE(
+      max_abs_difference(
+          merged(t, flat_texture(16, 16, 32768, 32768, 32768, 32768), MergeMode::hardlight), t),
+      1);
 }
 
 TEST(Merge, FoldsLeftToRightThroughTheRegistry) {
@@ -167,8 +155,8 @@ Texture run_mask(const std::string& mode, const Texture& a, const Texture& b, co
 TEST(Mask, BlackMaskGivesAWhiteMaskGivesB) {
   const Texture a = random_texture(21, 17, 15), b = random_texture(21, 17, 16);
   // Only the red channel of the mask counts.
-  const Texture black = flat(21, 17, 0, 65535, 65535, 65535);
-  const Texture white = flat(21, 17, 65535, 0, 0, 0);
+  const Texture black = flat_texture(21, 17, 0, 65535, 65535, 65535);
+  const Texture white = flat_texture(21, 17, 65535, 0, 0, 0);
   EXPECT_EQ(run_mask("mix", a, b, black).rgba, a.rgba);
   EXPECT_EQ(run_mask("mix", a, b, white).rgba, b.rgba);
   for (const char* mode : {"add", "sub", "mul"})
@@ -181,7 +169,7 @@ TEST(Mask, BlackMaskGivesAWhiteMaskGivesB) {
 
 TEST(Mask, HalfMaskIsTheAverage) {
   const Texture a = random_texture(9, 9, 17), b = random_texture(9, 9, 18);
-  const Texture m = masked(a, b, flat(9, 9, 32768, 0, 0, 0), MaskMode::mix);
+  const Texture m = masked(a, b, flat_texture(9, 9, 32768, 0, 0, 0), MaskMode::mix);
   for (size_t i = 0; i < m.rgba.size(); ++i)
     EXPECT_NEAR(m.rgba[i], (double(a.rgba[i]) + b.rgba[i]) / 2.0, 1.0) << i;
 }

@@ -15,23 +15,15 @@
 #include "packer/pack_builder.h"
 #include "packer/pack_records.h"
 #include "support/op_harness.h"
+#include "support/texture_fixtures.h"
 
 namespace {
+
+using kiln::test::flat_texture;
 
 using kiln::PixelFormat;
 using kiln::StorageFormat;
 using kiln::Texture;
-
-Texture filled(int w, int h, uint16_t r, uint16_t g, uint16_t b, uint16_t a) {
-  Texture t(w, h);
-  for (size_t i = 0; i < t.rgba.size(); i += 4) {
-    t.rgba[i] = r;
-    t.rgba[i + 1] = g;
-    t.rgba[i + 2] = b;
-    t.rgba[i + 3] = a;
-  }
-  return t;
-}
 
 Texture checkerboard(int w, int h) {
   Texture t(w, h);
@@ -115,7 +107,7 @@ TEST(MipChain, LevelSizes) {
 }
 
 TEST(MipChain, ConstantStaysConstant) {
-  Texture base = filled(37, 20, 1234, 40000, 65535, 777);
+  Texture base = flat_texture(37, 20, 1234, 40000, 65535, 777);
   for (bool srgb : {false, true})
     for (const Texture& level : kiln::mip_chain(base, srgb))
       for (int y = 0; y < level.height; ++y)
@@ -146,7 +138,8 @@ TEST(MipChain, SameBytesForAnyThreadCount) {
 }
 
 TEST(TextureEncode, Bc1ConstantBlock) {
-  Texture t = with_storage(filled(4, 4, 0x3000, 0x9000, 0xd000, 65535), StorageFormat::bc1, false);
+  Texture t =
+      with_storage(flat_texture(4, 4, 0x3000, 0x9000, 0xd000, 65535), StorageFormat::bc1, false);
   kiln::TextureChunk c;
   std::vector<uint8_t> bytes = kiln::encode_texture(t, false);
   c = kiln::parse_texture_chunk(bytes);

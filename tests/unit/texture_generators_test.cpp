@@ -11,8 +11,11 @@
 #include "baker/ops/registry.h"
 #include "baker/texture/perlin.h"
 #include "support/op_harness.h"
+#include "support/texture_fixtures.h"
 
 namespace {
+
+using kiln::test::seam_and_neighbour_difference;
 
 using kiln::PerlinMode;
 using kiln::PerlinParams;
@@ -136,22 +139,6 @@ TEST(PerlinTexture, DiffersBetweenSeeds) {
   size_t differing = 0;
   for (size_t i = 0; i < a.rgba.size(); i += 4) differing += a.rgba[i] != b.rgba[i];
   EXPECT_GT(differing, a.rgba.size() / 4 * 9 / 10);
-}
-
-// Mean absolute difference across the wrap-around seam compared with the mean
-// between ordinary neighbours, along x (or y when `vertical`).
-std::pair<double, double> seam_and_neighbour_difference(const Texture& t, bool vertical) {
-  const int len = vertical ? t.height : t.width;
-  const int across = vertical ? t.width : t.height;
-  auto at = [&](int along, int other) {
-    return vertical ? red(t, other, along) : red(t, along, other);
-  };
-  double seam = 0.0, inner = 0.0;
-  for (int o = 0; o < across; ++o) {
-    seam += std::abs(at(len - 1, o) - at(0, o));
-    for (int i = 0; i + 1 < len; ++i) inner += std::abs(at(i + 1, o) - at(i, o));
-  }
-  return {seam / across, inner / (double(across) * (len - 1))};
 }
 
 TEST(PerlinTexture, TilesSeamlessly) {

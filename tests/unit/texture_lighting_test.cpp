@@ -84,7 +84,7 @@ TEST(Normals, RampRisingToTheRightLeansToMinusX) {
       p[3] = 65535;
     }
   kiln::NormalParams p;
-  p.edges = kiln::NormalEdges::clamp;
+  p.edges = kiln::Edges::clamp;
   const Texture n = kiln::height_to_normals(t, p);
   for (int y = 0; y < 8; ++y)
     for (int x = 1; x < 31; ++x) {
@@ -269,7 +269,7 @@ TEST(LightingOps, ErrorsNameTheProblem) {
 TEST(Sharpen, AmountZeroIsIdentity) {
   const Texture t = random_texture(23, 17, 2);
   Texture s = t;
-  kiln::sharpen_texture(s, {0.0f, 3.0f, kiln::BlurEdges::wrap});
+  kiln::sharpen_texture(s, {0.0f, 3.0f, kiln::Edges::wrap});
   EXPECT_EQ(s.rgba, t.rgba);
   kiln::test::TestInputs in;
   in.add("in", tex_value(t));
@@ -281,7 +281,7 @@ TEST(Sharpen, ConstantImageStaysConstant) {
   for (size_t i = 0; i < t.rgba.size(); ++i) t.rgba[i] = uint16_t(1000 + 20000 * (i % 4));
   for (float amount : {0.5f, 2.0f, 20.0f}) {
     Texture s = t;
-    kiln::sharpen_texture(s, {amount, 4.5f, kiln::BlurEdges::clamp});
+    kiln::sharpen_texture(s, {amount, 4.5f, kiln::Edges::clamp});
     EXPECT_EQ(s.rgba, t.rgba) << amount;
   }
 }
@@ -292,7 +292,7 @@ TEST(Sharpen, IncreasesContrastAtAnEdgeAndKeepsAlpha) {
     for (int x = 0; x < 32; ++x)
       for (int k = 0; k < 4; ++k) t.pixel(x, y)[k] = k == 3 ? 12345 : (x < 16 ? 20000 : 40000);
   Texture s = t;
-  kiln::sharpen_texture(s, {1.0f, 2.0f, kiln::BlurEdges::clamp});
+  kiln::sharpen_texture(s, {1.0f, 2.0f, kiln::Edges::clamp});
   EXPECT_LT(s.pixel(15, 1)[0], 20000);
   EXPECT_GT(s.pixel(16, 1)[0], 40000);
   for (size_t i = 3; i < s.rgba.size(); i += 4) EXPECT_EQ(s.rgba[i], 12345);
@@ -301,12 +301,8 @@ TEST(Sharpen, IncreasesContrastAtAnEdgeAndKeepsAlpha) {
 TEST(Sharpen, IndependentOfThreadCount) {
   const Texture t = random_texture(77, 53, 12);
   Texture a = t, b = t;
-  tbb::task_arena(1).execute([&] {
-    kiln::sharpen_texture(a, {1.5f, 2.5f, kiln::BlurEdges::wrap});
-  });
-  tbb::task_arena(2).execute([&] {
-    kiln::sharpen_texture(b, {1.5f, 2.5f, kiln::BlurEdges::wrap});
-  });
+  tbb::task_arena(1).execute([&] { kiln::sharpen_texture(a, {1.5f, 2.5f, kiln::Edges::wrap}); });
+  tbb::task_arena(2).execute([&] { kiln::sharpen_texture(b, {1.5f, 2.5f, kiln::Edges::wrap}); });
   EXPECT_EQ(a.rgba, b.rgba);
 }
 

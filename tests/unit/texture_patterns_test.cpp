@@ -18,29 +18,17 @@
 #include "baker/texture/glow.h"
 #include "baker/texture/gradient.h"
 #include "support/op_harness.h"
+#include "support/texture_fixtures.h"
 
 namespace {
+
+using kiln::test::seam_and_neighbour_difference;
+using kiln::test::seam_and_neighbour_equal;
 
 using kiln::Texture;
 
 double red(const Texture& t, int x, int y) {
   return t.pixel(x, y)[0];
-}
-
-// Mean absolute difference across the wrap-around seam compared with the mean
-// between ordinary neighbours, along x (or y when `vertical`).
-std::pair<double, double> seam_and_neighbour_difference(const Texture& t, bool vertical) {
-  const int len = vertical ? t.height : t.width;
-  const int across = vertical ? t.width : t.height;
-  auto at = [&](int along, int other) {
-    return vertical ? red(t, other, along) : red(t, along, other);
-  };
-  double seam = 0.0, inner = 0.0;
-  for (int o = 0; o < across; ++o) {
-    seam += std::abs(at(len - 1, o) - at(0, o));
-    for (int i = 0; i + 1 < len; ++i) inner += std::abs(at(i + 1, o) - at(i, o));
-  }
-  return {seam / across, inner / (double(across) * (len - 1))};
 }
 
 // For continuous patterns: the steepest slope may sit on the seam (a sine
@@ -51,22 +39,6 @@ void expect_tiles(const Texture& t, const std::string& what) {
     EXPECT_GT(inner, 0.0) << what;
     EXPECT_LT(seam, 2.0 * inner) << what << " vertical " << vertical;
   }
-}
-
-// Fractions of equal neighbour pairs across the seam and elsewhere: for
-// piecewise-flat patterns, where mean differences count edges, not slopes.
-std::pair<double, double> seam_and_neighbour_equal(const Texture& t, bool vertical) {
-  const int len = vertical ? t.height : t.width;
-  const int across = vertical ? t.width : t.height;
-  auto at = [&](int along, int other) {
-    return vertical ? red(t, other, along) : red(t, along, other);
-  };
-  double seam = 0.0, inner = 0.0;
-  for (int o = 0; o < across; ++o) {
-    seam += at(len - 1, o) == at(0, o);
-    for (int i = 0; i + 1 < len; ++i) inner += at(i + 1, o) == at(i, o);
-  }
-  return {seam / across, inner / (double(across) * (len - 1))};
 }
 
 void expect_flat_pieces_tile(const Texture& t, const std::string& what) {

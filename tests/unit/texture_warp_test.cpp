@@ -22,31 +22,18 @@
 
 namespace {
 
-using kiln::SampleEdges;
+using kiln::test::max_abs_difference;
+
+using kiln::test::flat_texture;
+
+using kiln::Edges;
 using kiln::SampleFilter;
 using kiln::Texture;
 
-constexpr SampleEdges kEdges[] = {SampleEdges::wrap, SampleEdges::clamp};
+constexpr Edges kEdges[] = {Edges::wrap, Edges::clamp};
 constexpr SampleFilter kFilters[] = {SampleFilter::nearest, SampleFilter::bilinear};
 
 using kiln::test::random_texture;
-
-Texture constant_texture(int w, int h, uint16_t r, uint16_t g, uint16_t b, uint16_t a) {
-  Texture t(w, h);
-  for (size_t i = 0; i < t.rgba.size(); i += 4) {
-    t.rgba[i] = r;
-    t.rgba[i + 1] = g;
-    t.rgba[i + 2] = b;
-    t.rgba[i + 3] = a;
-  }
-  return t;
-}
-
-int max_abs_difference(const Texture& a, const Texture& b) {
-  int d = 0;
-  for (size_t i = 0; i < a.rgba.size(); ++i) d = std::max(d, std::abs(int(a.rgba[i]) - b.rgba[i]));
-  return d;
-}
 
 bool same_pixel(const Texture& a, int ax, int ay, const Texture& b, int bx, int by) {
   return std::equal(a.pixel(ax, ay), a.pixel(ax, ay) + 4, b.pixel(bx, by));
@@ -61,7 +48,7 @@ Texture texture_of(const kiln::Value& v) {
 TEST(Sample, PixelCentresReturnStoredValues) {
   const Texture t = random_texture(7, 5, 1);
   for (SampleFilter f : kFilters)
-    for (SampleEdges e : kEdges)
+    for (Edges e : kEdges)
       for (int y = 0; y < t.height; ++y)
         for (int x = 0; x < t.width; ++x) {
           Texture px(1, 1);
@@ -74,19 +61,18 @@ TEST(Sample, EdgesWrapOrClamp) {
   const Texture t = random_texture(6, 4, 2);
   Texture px(1, 1);
   kiln::store_sample(px.pixel(0, 0),
-                     kiln::sample_texture(t, -0.5, 4.5, SampleFilter::nearest, SampleEdges::wrap));
+                     kiln::sample_texture(t, -0.5, 4.5, SampleFilter::nearest, Edges::wrap));
   EXPECT_TRUE(same_pixel(px, 0, 0, t, 5, 0));
-  kiln::store_sample(px.pixel(0, 0), kiln::sample_texture(t, -0.5, 4.5, SampleFilter::bilinear,
-                                                          SampleEdges::clamp));
+  kiln::store_sample(px.pixel(0, 0),
+                     kiln::sample_texture(t, -0.5, 4.5, SampleFilter::bilinear, Edges::clamp));
   EXPECT_TRUE(same_pixel(px, 0, 0, t, 0, 3));
   // Halfway between the last column and (wrapped) the first.
-  const glm::vec4 mid =
-      kiln::sample_texture(t, 6.0, 0.5, SampleFilter::bilinear, SampleEdges::wrap);
+  const glm::vec4 mid = kiln::sample_texture(t, 6.0, 0.5, SampleFilter::bilinear, Edges::wrap);
   EXPECT_NEAR(mid.r * 65535.0f, 0.5f * (t.pixel(5, 0)[0] + t.pixel(0, 0)[0]), 0.05f);
-  EXPECT_EQ(kiln::sample_index(-1, 6, SampleEdges::wrap), 5);
-  EXPECT_EQ(kiln::sample_index(13, 6, SampleEdges::wrap), 1);
-  EXPECT_EQ(kiln::sample_index(-3, 6, SampleEdges::clamp), 0);
-  EXPECT_EQ(kiln::sample_index(9, 6, SampleEdges::clamp), 5);
+  EXPECT_EQ(kiln::edge_index(-1, 6, Edges::wrap), 5);
+  EXPECT_EQ(kiln::edge_index(13, 6, Edges::wrap), 1);
+  EXPECT_EQ(kiln::edge_index(-3, 6, Edges::clamp), 0);
+  EXPECT_EQ(kiln::edge_index(9, 6, Edges::clamp), 5);
 }
 
 // --- transform --------------------------------------------------------------
@@ -98,7 +84,7 @@ Texture transformed(const Texture& t, kiln::TransformParams p) {
 TEST(Transform, IdentityReturnsTheInputExactly) {
   const Texture t = random_texture(23, 17, 3);
   for (SampleFilter f : kFilters)
-    for (SampleEdges e : kEdges) {
+    for (Edges e : kEdges) {
       kiln::TransformParams p;
       p.filter = f;
       p.edges = e;
@@ -215,9 +201,8 @@ TEST(Distort, FlatHalfMapIsIdentity) {
   const uint16_t half = kiln::to_unorm16(0.5f);
   for (int map_side : {19, 4})
     for (SampleFilter f : kFilters)
-      for (SampleEdges e : kEdges) {
-        const Texture map =
-            constant_texture(map_side, map_side == 19 ? 13 : 7, half, half, 0, 65535);
+      for (Edges e : kEdges) {
+        const Texture map = flat_texture(map_side, map_side == 19 ? 13 : 7, half, half, 0, 65535);
         EXPECT_EQ(kiln::distort_texture(t, map, {37.0f, e, f}).rgba, t.rgba) << map_side;
       }
 }
@@ -226,9 +211,8 @@ TEST(Distort, ConstantMapIsAShiftByAmount) {
   // Red 0 is the largest negative x displacement: every pixel reads `amount`
   // pixels to its left, so the content moves right.
   const Texture t = random_texture(15, 9, 11);
-  const Texture map = constant_texture(3, 3, 0, 32768, 0, 65535);
-  const Texture s =
-      kiln::distort_texture(t, map, {4.0f, SampleEdges::wrap, SampleFilter::bilinear});
+  const Texture map = flat_texture(3, 3, 0, 32768, 0, 65535);
+  const Texture s = kiln::distort_texture(t, map, {4.0f, Edges::wrap, SampleFilter::bilinear});
   for (int y = 0; y < 9; ++y)
     for (int x = 0; x < 15; ++x) ASSERT_TRUE(same_pixel(s, (x + 4) % 15, y, t, x, y));
 }
@@ -236,7 +220,7 @@ TEST(Distort, ConstantMapIsAShiftByAmount) {
 TEST(Distort, IndependentOfThreadCount) {
   const Texture t = random_texture(101, 67, 12);
   const Texture map = random_texture(40, 30, 13);
-  const kiln::DistortParams p{6.5f, SampleEdges::clamp, SampleFilter::bilinear};
+  const kiln::DistortParams p{6.5f, Edges::clamp, SampleFilter::bilinear};
   Texture one, two;
   tbb::task_arena(1).execute([&] { one = kiln::distort_texture(t, map, p); });
   tbb::task_arena(2).execute([&] { two = kiln::distort_texture(t, map, p); });
@@ -247,7 +231,7 @@ TEST(DistortOp, RunsThroughTheRegistry) {
   const Texture t = random_texture(12, 10, 14);
   kiln::test::TestInputs inputs;
   inputs.add("in", std::make_shared<Texture>(t));
-  inputs.add("map", std::make_shared<Texture>(constant_texture(5, 5, 32768, 65535, 0, 65535)));
+  inputs.add("map", std::make_shared<Texture>(flat_texture(5, 5, 32768, 65535, 0, 65535)));
   const Texture out = texture_of(
       kiln::test::run_op("texture.distort", {{"amount", 0.0}, {"edges", "clamp"}}, inputs));
   EXPECT_EQ(out.rgba, t.rgba);
@@ -373,8 +357,8 @@ TEST(Paste, OpaqueImageAtPixelPositionIsCopied) {
 }
 
 TEST(Paste, WrapContinuesAcrossTheEdges) {
-  const Texture bg = constant_texture(10, 10, 0, 0, 0, 65535);
-  const Texture image = constant_texture(4, 4, 65535, 0, 0, 65535);
+  const Texture bg = flat_texture(10, 10, 0, 0, 0, 65535);
+  const Texture image = flat_texture(4, 4, 65535, 0, 0, 65535);
   kiln::PasteParams p;
   p.position = {0.0f, 0.0f};
   p.filter = SampleFilter::nearest;
@@ -391,8 +375,8 @@ TEST(Paste, WrapContinuesAcrossTheEdges) {
 }
 
 TEST(Paste, HalfAlphaBlends) {
-  Texture bg = constant_texture(4, 4, 0, 65535, 0, 0);
-  const Texture image = constant_texture(4, 4, 65535, 0, 0, 32768);
+  Texture bg = flat_texture(4, 4, 0, 65535, 0, 0);
+  const Texture image = flat_texture(4, 4, 65535, 0, 0, 32768);
   kiln::paste_texture(bg, image, {});
   const uint16_t* px = bg.pixel(1, 2);
   EXPECT_NEAR(px[0], 32768, 1);
@@ -408,7 +392,7 @@ TEST(PasteOp, PastesInPlaceThroughTheRegistry) {
   kiln::test::TestInputs inputs;
   inputs.add("background", input);
   input.reset();
-  inputs.add("image", std::make_shared<Texture>(constant_texture(2, 2, 1, 2, 3, 65535)));
+  inputs.add("image", std::make_shared<Texture>(flat_texture(2, 2, 1, 2, 3, 65535)));
   auto out = std::get<std::shared_ptr<Texture>>(
       kiln::test::run_op("texture.paste", {{"position", {0.25, 0.75}}, {"scale", 2.0}}, inputs));
   EXPECT_EQ(out.get(), address);
@@ -427,14 +411,14 @@ TEST(Resize, SameSizeBoxIsIdentity) {
 }
 
 TEST(Resize, ConstantStaysConstantAndSizeIsRight) {
-  const Texture t = constant_texture(17, 9, 0, 12345, 40000, 65535);
+  const Texture t = flat_texture(17, 9, 0, 12345, 40000, 65535);
   for (const char* f : kiln::kResizeFilters)
     for (auto [w, h] : {std::pair{34, 18}, std::pair{5, 3}, std::pair{1, 1}, std::pair{17, 40}}) {
       const Texture r = kiln::resize_texture(t, w, h, f);
       ASSERT_EQ(r.width, w);
       ASSERT_EQ(r.height, h);
       ASSERT_EQ(r.rgba.size(), size_t(w) * h * 4);
-      EXPECT_LE(max_abs_difference(r, constant_texture(w, h, 0, 12345, 40000, 65535)), 1)
+      EXPECT_LE(max_abs_difference(r, flat_texture(w, h, 0, 12345, 40000, 65535)), 1)
           << f << " " << w << "x" << h;
     }
 }
@@ -449,14 +433,14 @@ TEST(Resize, HalvingWithABoxAveragesPairs) {
 }
 
 TEST(ResizeOp, RunsThroughTheRegistry) {
-  const Texture t = constant_texture(8, 8, 100, 200, 300, 400);
+  const Texture t = flat_texture(8, 8, 100, 200, 300, 400);
   kiln::test::TestInputs inputs;
   inputs.add("in", std::make_shared<Texture>(t));
   const Texture out = texture_of(kiln::test::run_op(
       "texture.resize", {{"width", 24}, {"height", 3}, {"filter", "gaussian"}}, inputs));
   ASSERT_EQ(out.width, 24);
   ASSERT_EQ(out.height, 3);
-  EXPECT_LE(max_abs_difference(out, constant_texture(24, 3, 100, 200, 300, 400)), 1);
+  EXPECT_LE(max_abs_difference(out, flat_texture(24, 3, 100, 200, 300, 400)), 1);
   EXPECT_THROW(kiln::test::run_op("texture.resize", {{"filter", "mitchell"}}, inputs),
                std::invalid_argument);
 }
