@@ -9,6 +9,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
 
+#include "baker/mesh/huge_pages.h"
+
 namespace kiln {
 namespace {
 
@@ -43,11 +45,11 @@ void build_adjacency(const Mesh& mesh, Adjacency& adj) {
   // Output arrays double as workspace until their own pass, so a build
   // touches little memory beyond its result: corner_face holds the corners
   // sorted by lower vertex, corner_edge their upper vertices.
-  adj.corner_edge.resize(nc);
-  adj.corner_face.resize(nc);
-  adj.vertex_corner.resize(nv);
-  adj.opposite.resize(nc);
-  adj.build_scratch.resize(2 * nv);
+  resize_huge(adj.corner_edge, nc);
+  resize_huge(adj.corner_face, nc);
+  resize_huge(adj.vertex_corner, nv);
+  resize_huge(adj.opposite, nc);
+  resize_huge(adj.build_scratch, 2 * nv);
   uint32_t* sorted = adj.corner_face.data();
   uint32_t* sorted_upper = adj.corner_edge.data();
   uint32_t* start = adj.build_scratch.data();
@@ -119,8 +121,8 @@ void build_adjacency(const Mesh& mesh, Adjacency& adj) {
   // vertex_corner is the least outgoing half-edge in the order (has an
   // opposite, index), packed as kRunStart | index while it is built: a
   // minimum, so the same whatever order threads offer candidates in.
-  adj.edge_corner.resize(ne);
-  adj.edge_uses.resize(ne);
+  resize_huge(adj.edge_corner, ne);
+  resize_huge(adj.edge_uses, ne);
   uint32_t* opposite = adj.opposite.data();
   uint32_t* corner_edge = adj.corner_edge.data();
   uint32_t* vc = adj.vertex_corner.data();

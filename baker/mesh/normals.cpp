@@ -10,6 +10,7 @@
 #include <tbb/partitioner.h>
 
 #include "baker/mesh/face_geometry.h"
+#include "baker/mesh/huge_pages.h"
 #include "baker/mesh/walker.h"
 
 namespace kiln {
@@ -255,7 +256,7 @@ void smooth_corner_normals(const Mesh& mesh, const Adjacency& adj, const NormalO
       options.split_creases ? &mesh.creases : nullptr,
       float(std::cos(double(std::clamp(options.smoothing_angle_degrees, 0.0f, 180.0f)) *
                      std::numbers::pi / 180.0))};
-  out.resize(nc);
+  resize_huge(out, nc);
   // Face normals once per face, parked in the face's own corners: each fan
   // reads exactly the corners it then overwrites.
   parallel_over(mesh.face_count(), 4096, [&](size_t f) {

@@ -14,6 +14,7 @@
 #include <tbb/task_group.h>
 
 #include "baker/mesh/adjacency.h"
+#include "baker/mesh/huge_pages.h"
 #include "baker/mesh/normals.h"
 
 namespace kiln {
@@ -115,7 +116,7 @@ template <class T>
 void refine_vertex_primvar(const Far::PrimvarRefiner& pr, int levels, LevelBuffers<T>& buf,
                            const Far::TopologyRefiner& r) {
   for (int l = 1; l <= levels; ++l) {
-    buf[l].resize(size_t(r.GetLevel(l).GetNumVertices()));
+    resize_huge(buf[l], size_t(r.GetLevel(l).GetNumVertices()));
     auto dst = buf[l].data();
     pr.Interpolate(l, buf[l - 1].data(), dst);
   }
@@ -125,7 +126,7 @@ template <class T>
 void refine_fvar_primvar(const Far::PrimvarRefiner& pr, int levels, LevelBuffers<T>& buf,
                          const Far::TopologyRefiner& r, int channel) {
   for (int l = 1; l <= levels; ++l) {
-    buf[l].resize(size_t(r.GetLevel(l).GetNumFVarValues(channel)));
+    resize_huge(buf[l], size_t(r.GetLevel(l).GetNumFVarValues(channel)));
     auto dst = buf[l].data();
     pr.InterpolateFaceVarying(l, buf[l - 1].data(), dst, channel);
   }
@@ -268,8 +269,8 @@ Mesh subdivide_catmull_clark(const Mesh& mesh, const SubdivideOptions& options) 
       });
     // Faces of the last level: corners straight from its face-vertex array.
     g.run([&] {
-      out.face_begin.resize(nf + 1);
-      out.corner_vertex.resize(nc);
+      resize_huge(out.face_begin, nf + 1);
+      resize_huge(out.corner_vertex, nc);
       size_t c = 0;
       for (size_t f = 0; f < nf; ++f) {
         out.face_begin[f] = uint32_t(c);
@@ -281,11 +282,11 @@ Mesh subdivide_catmull_clark(const Mesh& mesh, const SubdivideOptions& options) 
     g.wait();
   }
 
-  out.positions.resize(pos[levels].size());
+  resize_huge(out.positions, pos[levels].size());
   for (size_t v = 0; v < out.positions.size(); ++v) out.positions[v] = pos[levels][v].v;
   // Face-varying values back to corners, in the same corner order.
   auto to_corners = [&](auto& dst, const auto& values, int channel) {
-    dst.resize(nc);
+    resize_huge(dst, nc);
     tbb::parallel_for(
         tbb::blocked_range<size_t>(0, nf, 4096),
         [&](const tbb::blocked_range<size_t>& range) {
