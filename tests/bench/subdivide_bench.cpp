@@ -2,7 +2,9 @@
 // refinement, primvars side by side, smooth normals) against OpenMesh's
 // CatmullClarkT on the same 316 x 316 quad grid, two levels (about 100k faces
 // to 1.6M). The counter `x_openmesh` is OpenMesh's time (best of 3, measured
-// in this run) divided by kiln's: above 1 kiln is faster.
+// in this run) divided by kiln's: above 1 kiln is faster. CatmullClarkT
+// computes no normals; kiln's time includes its corner normals (and the
+// adjacency they need) on the refined mesh.
 //
 //   build/tests/kiln_bench --benchmark_filter=Subdivide
 #include <algorithm>
