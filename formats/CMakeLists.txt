@@ -25,4 +25,4 @@ target_link_libraries(kiln_gltf PUBLIC kiln_io glm::glm TinyGLTF::TinyGLTF nlohm
 file(GLOB KILN_OBJ_SOURCES CONFIGURE_DEPENDS obj/*.cpp)
 add_library(kiln_obj STATIC ${KILN_OBJ_SOURCES})
 target_include_directories(kiln_obj PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(kiln_obj PUBLIC glm::glm)
+target_link_libraries(kiln_obj PUBLIC kiln_io glm::glm)

@@ -1,6 +1,7 @@
 #include "packer/program_static.h"
 
 #include "baker/mesh/face_geometry.h"
+#include "baker/mesh/triangulate.h"
 
 #include <bit>
 #include <cmath>
@@ -52,18 +53,19 @@ StaticVertex make_vertex(const Mesh& mesh, uint32_t corner, const glm::vec3& fla
 }
 
 GeoBuffer build_slot(const Mesh& mesh, uint32_t slot, const std::vector<uint32_t>& faces) {
-  // Unindexed triangle corners, fan-split: (c0, ci, ci+1).
+  // Unindexed triangle corners. Faces go through triangulate_face, which fans
+  // convex faces from their first corner and ear-clips the rest, so a
+  // non-convex polygon is covered exactly once.
   std::vector<StaticVertex> corners;
   const bool flat = mesh.corner_normal.empty();
   for (uint32_t f : faces) {
     const uint32_t begin = mesh.face_begin[f];
-    const uint32_t size = mesh.face_size(f);
     const glm::vec3 n = flat ? face_normal(mesh, f) : glm::vec3(0.0f);
-    for (uint32_t i = 1; i + 1 < size; ++i) {
-      corners.push_back(make_vertex(mesh, begin, n));
-      corners.push_back(make_vertex(mesh, begin + i, n));
-      corners.push_back(make_vertex(mesh, begin + i + 1, n));
+    if (mesh.face_size(f) == 3) {
+      for (uint32_t i = 0; i < 3; ++i) corners.push_back(make_vertex(mesh, begin + i, n));
+      continue;
     }
+    for (uint32_t i : triangulate_face(mesh, f)) corners.push_back(make_vertex(mesh, begin + i, n));
   }
   const size_t index_count = corners.size();
   if (index_count > UINT32_MAX)

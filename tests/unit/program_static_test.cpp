@@ -228,5 +228,28 @@ TEST(ProgramStatic, EmptyAndInconsistentMeshes) {
   EXPECT_THROW(build_static(bad), std::runtime_error);
 }
 
+// An L-shaped hexagon of area 3 whose first corner is reflex: a fan from it
+// would cover area 4 with one flipped triangle. The buffer's triangles must
+// tile the face exactly: all front-facing, summing to its area.
+TEST(ProgramStatic, NonConvexFaceIsCoveredExactlyOnce) {
+  Mesh m;
+  m.positions = {{1, 1, 0}, {1, 2, 0}, {0, 2, 0}, {0, 0, 0}, {2, 0, 0}, {2, 1, 0}};
+  m.add_face({0, 1, 2, 3, 4, 5}, {}, {});
+  const std::vector<GeoBuffer> out = build_static(m);
+  ASSERT_EQ(out.size(), 1u);
+  const GeoBuffer& g = out[0];
+  ASSERT_EQ(g.index_count, 12u);
+  double area = 0.0;
+  for (size_t i = 0; i < g.index_count; i += 3) {
+    const glm::vec3 a = attribute3(g, index_at(g, i), "position");
+    const glm::vec3 b = attribute3(g, index_at(g, i + 1), "position");
+    const glm::vec3 c = attribute3(g, index_at(g, i + 2), "position");
+    const double signed_area = 0.5 * glm::cross(b - a, c - a).z;
+    EXPECT_GT(signed_area, 0.0) << "triangle " << i / 3;
+    area += signed_area;
+  }
+  EXPECT_NEAR(area, 3.0, 1e-6);
+}
+
 }  // namespace
 }  // namespace kiln
