@@ -103,38 +103,4 @@ void smooth_positions(Mesh& mesh, const SmoothOptions& o, const std::vector<uint
   }
 }
 
-void smooth_corner_normals(Mesh& m) {
-  const size_t nf = m.face_count();
-  std::vector<glm::vec3> face_area(nf);
-  tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, nf, 4096),
-      [&](const tbb::blocked_range<size_t>& range) {
-        for (size_t f = range.begin(); f != range.end(); ++f) {
-          const uint32_t b = m.face_begin[f], n = m.face_size(f);
-          const glm::vec3 o = m.positions[m.corner_vertex[b]];
-          glm::vec3 a(0.0f);
-          for (uint32_t i = 1; i + 1 < n; ++i)
-            a += glm::cross(m.positions[m.corner_vertex[b + i]] - o,
-                            m.positions[m.corner_vertex[b + i + 1]] - o);
-          face_area[f] = 0.5f * a;
-        }
-      },
-      tbb::static_partitioner());
-  std::vector<glm::vec3> vn(m.vertex_count(), glm::vec3(0.0f));
-  for (size_t f = 0; f < nf; ++f)
-    for (uint32_t c = m.face_begin[f]; c < m.face_begin[f + 1]; ++c)
-      vn[m.corner_vertex[c]] += face_area[f];
-  m.corner_normal.resize(m.corner_count());
-  tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, m.corner_count(), 16384),
-      [&](const tbb::blocked_range<size_t>& range) {
-        for (size_t c = range.begin(); c != range.end(); ++c) {
-          const glm::vec3 n = vn[m.corner_vertex[c]];
-          const float len = glm::length(n);
-          m.corner_normal[c] = len > 0.0f ? n / len : glm::vec3(0.0f, 0.0f, 1.0f);
-        }
-      },
-      tbb::static_partitioner());
-}
-
 }  // namespace kiln

@@ -33,8 +33,4 @@ constexpr int kMaxSmoothIterations = 1000;
 void smooth_positions(Mesh& mesh, const SmoothOptions& options,
                       const std::vector<uint8_t>& vertex_mask = {});
 
-// Sets corner normals to the normalised sum of the area vectors of each
-// vertex's faces (smooth shading), summed in face order.
-void smooth_corner_normals(Mesh& mesh);
-
 }  // namespace kiln
