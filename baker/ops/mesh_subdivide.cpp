@@ -3,6 +3,7 @@
 #include <string>
 
 #include "baker/mesh/subdivide.h"
+#include "baker/ops/mesh_params.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 
@@ -29,25 +30,22 @@ Value run_subdivide(OpContext& ctx) {
 }
 
 OpSpec subdivide_spec() {
-  OpSpec s;
-  s.name = "mesh.subdivide";
-  s.version = 2;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.subdivide", 2,
       "Catmull-Clark subdivision (OpenSubdiv) with edge creases, face-varying UVs and colours, "
-      "smooth normals.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Integer("levels", 1, 0, kMaxSubdivideLevels,
-                         "Subdivision steps; each turns an n-gon into n quads, a quad into 4."),
-      ParamSpec::Choice("boundary", {"edges", "edges_and_corners"}, "edges_and_corners",
-                        "Open boundaries: sharp edges only, or also pinned corners."),
-      ParamSpec::Choice(
-          "uv_linear", {"none", "corners", "corners_plus1", "corners_plus2", "boundaries", "all"},
-          "corners_plus1", "Where UVs and colours interpolate linearly (OpenSubdiv FVarLinear)."),
-  };
-  s.run = run_subdivide;
-  return s;
+      "smooth normals.",
+      {
+          ParamSpec::Integer("levels", 1, 0, kMaxSubdivideLevels,
+                             "Subdivision steps; each turns an n-gon into n quads, a quad into 4."),
+          ParamSpec::Choice("boundary", {"edges", "edges_and_corners"}, "edges_and_corners",
+                            "Open boundaries: sharp edges only, or also pinned corners."),
+          ParamSpec::Choice(
+              "uv_linear",
+              {"none", "corners", "corners_plus1", "corners_plus2", "boundaries", "all"},
+              "corners_plus1",
+              "Where UVs and colours interpolate linearly (OpenSubdiv FVarLinear)."),
+      },
+      run_subdivide);
 }
 
 const OpRegistration subdivide_reg{subdivide_spec()};

@@ -8,6 +8,7 @@
 #include "baker/mesh/extrude.h"
 #include "baker/mesh/select.h"
 #include "baker/mesh/smooth.h"
+#include "baker/ops/mesh_params.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 
@@ -25,25 +26,21 @@ Value run_crease(OpContext& ctx) {
 }
 
 OpSpec crease_spec() {
-  OpSpec s;
-  s.name = "mesh.crease";
-  s.version = 2;
-  s.doc = "Sets the subdivision crease weight of selected edges or of edges sharper than an angle.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Choice("edges", {"angle", "selected"}, "angle",
-                        "Edges between faces more than `angle` apart, or edges with both "
-                        "vertices selected."),
-      ParamSpec::Real("angle", 30.0, 0.0, 180.0,
-                      "Dihedral angle in degrees between face normals above which an edge is "
-                      "creased."),
-      ParamSpec::Real("weight", 10.0, 0.0, 10.0,
-                      "Crease weight: 0 removes the crease, 10 is infinitely sharp, between "
-                      "loses 1 per subdivision level."),
-  };
-  s.run = run_crease;
-  return s;
+  return mesh_op_spec(
+      "mesh.crease", 2,
+      "Sets the subdivision crease weight of selected edges or of edges sharper than an angle.",
+      {
+          ParamSpec::Choice("edges", {"angle", "selected"}, "angle",
+                            "Edges between faces more than `angle` apart, or edges with both "
+                            "vertices selected."),
+          ParamSpec::Real("angle", 30.0, 0.0, 180.0,
+                          "Dihedral angle in degrees between face normals above which an edge is "
+                          "creased."),
+          ParamSpec::Real("weight", 10.0, 0.0, 10.0,
+                          "Crease weight: 0 removes the crease, 10 is infinitely sharp, between "
+                          "loses 1 per subdivision level."),
+      },
+      run_crease);
 }
 
 Value run_smooth(OpContext& ctx) {
@@ -53,39 +50,33 @@ Value run_smooth(OpContext& ctx) {
   o.lambda = ctx.param_float("lambda");
   o.mu = ctx.param_string("method") == "taubin" ? ctx.param_float("mu") : 0.0f;
   o.fix_boundary = ctx.param_string("boundary") == "fixed";
-  const bool only_selected = ctx.param_string("selection") == "selected";
-  if (only_selected && !has_selection(*mesh)) return mesh;
-  smooth_positions(*mesh, o, only_selected ? selected_vertex_mask(*mesh) : std::vector<uint8_t>{});
+  const bool selected_only = only_selected(ctx);
+  if (selected_only && !has_selection(*mesh)) return mesh;
+  smooth_positions(*mesh, o, selected_only ? selected_vertex_mask(*mesh) : std::vector<uint8_t>{});
   return mesh;
 }
 
 OpSpec smooth_spec() {
-  OpSpec s;
-  s.name = "mesh.smooth";
-  s.version = 2;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.smooth", 2,
       "Laplacian or Taubin smoothing of positions with uniform weights; normals recomputed "
-      "smooth.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Choice("method", {"laplacian", "taubin"}, "taubin",
-                        "Laplacian shrinks as it smooths; Taubin follows each step with an "
-                        "inflating `mu` step."),
-      ParamSpec::Integer("iterations", 10, 0, kMaxSmoothIterations,
-                         "Smoothing steps (a lambda and a mu step each for Taubin)."),
-      ParamSpec::Real("lambda", 0.5, 0.0, 1.0,
-                      "Fraction of the way towards the neighbours' mean per step."),
-      ParamSpec::Real("mu", -0.53, -1.0, 0.0,
-                      "Taubin's inflating factor, below -lambda (-0.53 for lambda 0.5)."),
-      ParamSpec::Choice("boundary", {"fixed", "slide"}, "fixed",
-                        "Open boundary vertices stay put, or are smoothed along the boundary."),
-      ParamSpec::Choice("selection", {"all", "selected"}, "all",
-                        "Move every vertex, or only the selected ones (nothing when none is "
-                        "selected)."),
-  };
-  s.run = run_smooth;
-  return s;
+      "smooth.",
+      {
+          ParamSpec::Choice("method", {"laplacian", "taubin"}, "taubin",
+                            "Laplacian shrinks as it smooths; Taubin follows each step with an "
+                            "inflating `mu` step."),
+          ParamSpec::Integer("iterations", 10, 0, kMaxSmoothIterations,
+                             "Smoothing steps (a lambda and a mu step each for Taubin)."),
+          ParamSpec::Real("lambda", 0.5, 0.0, 1.0,
+                          "Fraction of the way towards the neighbours' mean per step."),
+          ParamSpec::Real("mu", -0.53, -1.0, 0.0,
+                          "Taubin's inflating factor, below -lambda (-0.53 for lambda 0.5)."),
+          ParamSpec::Choice("boundary", {"fixed", "slide"}, "fixed",
+                            "Open boundary vertices stay put, or are smoothed along the boundary."),
+          selection_param("Move every vertex, or only the selected ones (nothing when none is "
+                          "selected)."),
+      },
+      run_smooth);
 }
 
 Value run_extrude(OpContext& ctx) {
@@ -106,30 +97,25 @@ Value run_extrude(OpContext& ctx) {
 }
 
 OpSpec extrude_spec() {
-  OpSpec s;
-  s.name = "mesh.extrude";
-  s.version = 2;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.extrude", 2,
       "Extrudes the selected faces, adjacent ones together as regions, adding side walls on the "
-      "region borders.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Real("distance", 0.25, -10000.0, 10000.0,
-                      "How far the cap moves; negative pushes it in."),
-      ParamSpec::Choice("along", {"normal", "direction"}, "normal",
-                        "Each region along its average normal, or all along `direction`."),
-      ParamSpec::Vector3("direction", glm::vec3(0.0f, 1.0f, 0.0f), -1.0, 1.0,
-                         "Extrusion direction when `along` is direction (normalised)."),
-      ParamSpec::Integer("segments", 1, 1, kMaxExtrudeSegments, "Rings of side quads."),
-      ParamSpec::Real("inset", 0.0, 0.0, 0.99,
-                      "Fraction by which the cap first shrinks towards its centre in place, "
-                      "adding one ring."),
-      ParamSpec::Real("scale", 1.0, 0.0, 100.0,
-                      "The cap's size at the end of the extrusion, about its centre."),
-  };
-  s.run = run_extrude;
-  return s;
+      "region borders.",
+      {
+          ParamSpec::Real("distance", 0.25, -10000.0, 10000.0,
+                          "How far the cap moves; negative pushes it in."),
+          ParamSpec::Choice("along", {"normal", "direction"}, "normal",
+                            "Each region along its average normal, or all along `direction`."),
+          ParamSpec::Vector3("direction", glm::vec3(0.0f, 1.0f, 0.0f), -1.0, 1.0,
+                             "Extrusion direction when `along` is direction (normalised)."),
+          ParamSpec::Integer("segments", 1, 1, kMaxExtrudeSegments, "Rings of side quads."),
+          ParamSpec::Real("inset", 0.0, 0.0, 0.99,
+                          "Fraction by which the cap first shrinks towards its centre in place, "
+                          "adding one ring."),
+          ParamSpec::Real("scale", 1.0, 0.0, 100.0,
+                          "The cap's size at the end of the extrusion, about its centre."),
+      },
+      run_extrude);
 }
 
 Value run_bevel(OpContext& ctx) {
@@ -151,33 +137,28 @@ Value run_bevel(OpContext& ctx) {
 }
 
 OpSpec bevel_spec() {
-  OpSpec s;
-  s.name = "mesh.bevel";
-  s.version = 1;
-  s.doc =
+  return mesh_op_spec(
+      "mesh.bevel", 1,
       "Chamfers (1 segment) or rounds edges sharper than an angle or between selected vertices; "
       "faces keep their planes, vertices with 3+ bevelled edges get a corner patch, and the new "
       "faces end up selected. Bevelled edges need two faces and their vertices closed fans; a "
       "width that overlaps along an edge, or more than two faces between two bevelled edges at a "
-      "vertex, is an error.";
-  s.inputs = {InputSpec{"in", ValueType::mesh}};
-  s.output = ValueType::mesh;
-  s.params = {
-      ParamSpec::Choice("edges", {"angle", "selected"}, "angle",
-                        "Edges between faces more than `angle` apart, or edges with both "
-                        "vertices selected (as mesh.crease)."),
-      ParamSpec::Real("angle", 30.0, 0.0, 180.0,
-                      "Dihedral angle in degrees between face normals above which an edge is "
-                      "bevelled."),
-      ParamSpec::Real("width", 0.1, 0.0, 10000.0,
-                      "Distance of the new edges from the bevelled edge within each face; 0 "
-                      "leaves the mesh unchanged, too wide for an edge is an error."),
-      ParamSpec::Integer("segments", 1, 1, kMaxBevelSegments,
-                         "Faces across each bevel: 1 is a flat chamfer, more follow a round "
-                         "profile."),
-  };
-  s.run = run_bevel;
-  return s;
+      "vertex, is an error.",
+      {
+          ParamSpec::Choice("edges", {"angle", "selected"}, "angle",
+                            "Edges between faces more than `angle` apart, or edges with both "
+                            "vertices selected (as mesh.crease)."),
+          ParamSpec::Real("angle", 30.0, 0.0, 180.0,
+                          "Dihedral angle in degrees between face normals above which an edge is "
+                          "bevelled."),
+          ParamSpec::Real("width", 0.1, 0.0, 10000.0,
+                          "Distance of the new edges from the bevelled edge within each face; 0 "
+                          "leaves the mesh unchanged, too wide for an edge is an error."),
+          ParamSpec::Integer("segments", 1, 1, kMaxBevelSegments,
+                             "Faces across each bevel: 1 is a flat chamfer, more follow a round "
+                             "profile."),
+      },
+      run_bevel);
 }
 
 const OpRegistration bevel_reg{bevel_spec()};
