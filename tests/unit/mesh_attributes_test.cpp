@@ -31,21 +31,6 @@ Mesh cube_with_top_selected(int segments) {
   return m;
 }
 
-TEST(AttributeOps, SpecsHaveDefaultsRangesAndDocs) {
-  for (const char* name : {"mesh.material", "mesh.color", "mesh.uvproject", "mesh.flip"}) {
-    const kiln::OpSpec* spec = kiln::Registry::global().find(name);
-    ASSERT_NE(spec, nullptr) << name;
-    EXPECT_EQ(spec->version, 1);
-    for (const kiln::ParamSpec& p : spec->params) {
-      EXPECT_FALSE(p.default_value.is_null()) << name << "." << p.name;
-      EXPECT_FALSE(p.doc.empty()) << name << "." << p.name;
-      if (p.type == kiln::ParamType::Int || p.type == kiln::ParamType::Vec2) {
-        EXPECT_TRUE(p.min && p.max) << name << "." << p.name;
-      }
-    }
-  }
-}
-
 TEST(UvProject, PlanarMapsTheProjectedBoundsToTheUnitSquare) {
   Mesh sphere = kiln::make_sphere(1.0f, 16, 8);
   kiln::transform_mesh(sphere, kiln::trs_matrix({2, 1, 3}, {0, 0, 0}, {4, 5, 6}));

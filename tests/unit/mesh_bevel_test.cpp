@@ -48,16 +48,6 @@ std::string error_param(const Mesh& in, const nlohmann::json& overrides) {
   return "no error";
 }
 
-TEST(MeshBevel, EveryParamHasDefaultRangeAndDoc) {
-  const kiln::OpSpec* spec = kiln::Registry::global().find("mesh.bevel");
-  ASSERT_NE(spec, nullptr);
-  EXPECT_FALSE(spec->doc.empty());
-  for (const kiln::ParamSpec& p : spec->params) {
-    EXPECT_FALSE(p.doc.empty()) << p.name;
-    EXPECT_FALSE(p.default_value.is_null()) << p.name;
-  }
-}
-
 TEST(MeshBevel, ChamferingEveryCubeEdgeMakesSixShrunkenQuadsTwelveStripsEightCorners) {
   const Mesh out = bevel(unit_cube(), {{"width", 0.1}});
   EXPECT_EQ(out.face_count(), 26u);

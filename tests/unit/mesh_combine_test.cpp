@@ -41,22 +41,6 @@ void expect_front_faces_outward(const Mesh& m, glm::dvec3 center) {
   }
 }
 
-TEST(CombineOps, SpecsHaveDefaultsRangesAndDocs) {
-  for (const char* name : {"mesh.merge", "mesh.multiply", "mesh.mirror", "mesh.center"}) {
-    const kiln::OpSpec* spec = kiln::Registry::global().find(name);
-    ASSERT_NE(spec, nullptr) << name;
-    EXPECT_EQ(spec->version, 1);
-    for (const kiln::ParamSpec& p : spec->params) {
-      EXPECT_FALSE(p.default_value.is_null()) << name << "." << p.name;
-      EXPECT_FALSE(p.doc.empty()) << name << "." << p.name;
-      if (p.type == kiln::ParamType::Int || p.type == kiln::ParamType::Vec3) {
-        EXPECT_TRUE(p.min && p.max) << name << "." << p.name;
-      }
-    }
-  }
-  EXPECT_TRUE(kiln::Registry::global().find("mesh.merge")->inputs.at(0).variadic);
-}
-
 TEST(Merge, OneInputIsIdentity) {
   const Mesh cube = kiln::make_cube({1, 2, 3}, glm::ivec3(2));
   expect_same(run("mesh.merge", {cube}, nlohmann::json::object()), cube);

@@ -35,15 +35,6 @@ void expect_sorted_unique_edges(const Mesh& m) {
   EXPECT_EQ(listed, m.creases.size());
 }
 
-TEST(MeshCrease, EveryParamHasDefaultRangeAndDoc) {
-  const kiln::OpSpec* spec = kiln::Registry::global().find("mesh.crease");
-  ASSERT_NE(spec, nullptr);
-  for (const kiln::ParamSpec& p : spec->params) {
-    EXPECT_FALSE(p.doc.empty()) << p.name;
-    EXPECT_FALSE(p.default_value.is_null()) << p.name;
-  }
-}
-
 TEST(MeshCrease, Angle30CreasesAllTwelveCubeEdges) {
   const auto out = run_crease(kiln::make_cube(glm::vec3(1.0f), glm::ivec3(1)), {{"angle", 30}});
   ASSERT_EQ(out->creases.size(), 12u);

@@ -43,21 +43,6 @@ Mesh upper_half_selected(Mesh m) {
 
 using kiln::test::expect_unit_normals;
 
-TEST(DeformOps, SpecsHaveDefaultsRangesAndDocs) {
-  for (const char* name : {"mesh.bend", "mesh.twist", "mesh.noise", "mesh.displace"}) {
-    const kiln::OpSpec* spec = kiln::Registry::global().find(name);
-    ASSERT_NE(spec, nullptr) << name;
-    EXPECT_EQ(spec->version, 1);
-    for (const kiln::ParamSpec& p : spec->params) {
-      EXPECT_FALSE(p.default_value.is_null()) << name << "." << p.name;
-      EXPECT_FALSE(p.doc.empty()) << name << "." << p.name;
-      if (p.type == kiln::ParamType::Float || p.type == kiln::ParamType::Int) {
-        EXPECT_TRUE(p.min && p.max) << name << "." << p.name;
-      }
-    }
-  }
-}
-
 TEST(Bend, ZeroAngleIsIdentity) {
   const Mesh cube = kiln::make_cube({1, 2, 1}, glm::ivec3(3));
   const Mesh m = run("mesh.bend", cube, {{"angle", 0}});

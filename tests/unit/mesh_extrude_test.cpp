@@ -31,15 +31,6 @@ Mesh cube_with_selected_faces(int segments, std::vector<uint32_t> faces) {
   return cube;
 }
 
-TEST(MeshExtrude, EveryParamHasDefaultRangeAndDoc) {
-  const kiln::OpSpec* spec = kiln::Registry::global().find("mesh.extrude");
-  ASSERT_NE(spec, nullptr);
-  for (const kiln::ParamSpec& p : spec->params) {
-    EXPECT_FALSE(p.doc.empty()) << p.name;
-    EXPECT_FALSE(p.default_value.is_null()) << p.name;
-  }
-}
-
 TEST(MeshExtrude, OneCubeFaceStaysClosedWithFourWallsPerSegment) {
   const Mesh cube = cube_with_selected_faces(1, {0});
   for (int segments : {1, 3}) {

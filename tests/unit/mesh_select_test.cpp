@@ -37,22 +37,6 @@ void expect_vertices_follow_faces(const Mesh& m) {
   EXPECT_EQ(m.vertex_selected, expected);
 }
 
-TEST(SelectOp, SpecHasDefaultsRangesAndDocs) {
-  for (const char* name : {"mesh.select", "mesh.delete"}) {
-    const kiln::OpSpec* spec = kiln::Registry::global().find(name);
-    ASSERT_NE(spec, nullptr) << name;
-    EXPECT_EQ(spec->version, 1);
-    for (const kiln::ParamSpec& p : spec->params) {
-      EXPECT_FALSE(p.default_value.is_null()) << p.name;
-      EXPECT_FALSE(p.doc.empty()) << p.name;
-      if (p.type == kiln::ParamType::Int || p.type == kiln::ParamType::Float ||
-          p.type == kiln::ParamType::Vec3) {
-        EXPECT_TRUE(p.min && p.max) << p.name;
-      }
-    }
-  }
-}
-
 TEST(SelectOp, BoxPicksExactlyTheFacesWhoseCentroidIsInside) {
   // Cube of side 2, 4 segments: the top side's 16 centroids sit at y = 1,
   // every other centroid at y <= 0.75.

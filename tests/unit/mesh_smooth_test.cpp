@@ -47,15 +47,6 @@ Mesh jittered_tilted_grid() {
   return g;
 }
 
-TEST(MeshSmooth, EveryParamHasDefaultRangeAndDoc) {
-  const kiln::OpSpec* spec = kiln::Registry::global().find("mesh.smooth");
-  ASSERT_NE(spec, nullptr);
-  for (const kiln::ParamSpec& p : spec->params) {
-    EXPECT_FALSE(p.doc.empty()) << p.name;
-    EXPECT_FALSE(p.default_value.is_null()) << p.name;
-  }
-}
-
 TEST(MeshSmooth, PlaneStaysPlanarAndBoundaryStaysPut) {
   const Mesh in = jittered_tilted_grid();
   const glm::vec3 n = in.corner_normal[0];

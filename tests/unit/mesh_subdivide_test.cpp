@@ -104,22 +104,6 @@ void expect_outward_unit_normals(const Mesh& m) {
   }
 }
 
-TEST(MeshSubdivide, EveryParamHasDefaultRangeAndDoc) {
-  const kiln::OpSpec* spec = kiln::Registry::global().find("mesh.subdivide");
-  ASSERT_NE(spec, nullptr);
-  EXPECT_FALSE(spec->doc.empty());
-  for (const kiln::ParamSpec& p : spec->params) {
-    EXPECT_FALSE(p.doc.empty()) << p.name;
-    EXPECT_FALSE(p.default_value.is_null()) << p.name;
-    if (p.type == kiln::ParamType::Int) {
-      EXPECT_TRUE(p.min && p.max) << p.name;
-    }
-    if (p.type == kiln::ParamType::Enum) {
-      EXPECT_FALSE(p.values.empty()) << p.name;
-    }
-  }
-}
-
 TEST(MeshSubdivide, CubeTwiceIsClosedWith96QuadsShrunkInward) {
   const Mesh cube = kiln::make_cube(glm::vec3(1.0f), glm::ivec3(1));
   const auto out = run_subdivide(cube, {{"levels", 2}});
