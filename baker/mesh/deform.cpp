@@ -8,6 +8,7 @@
 #include <tbb/partitioner.h>
 
 #include "baker/mesh/face_geometry.h"
+#include "baker/mesh/normals.h"
 
 namespace kiln {
 namespace {
@@ -154,23 +155,6 @@ void twist_vertices(Mesh& mesh, const std::vector<uint8_t>& mask, int axis, floa
     p[b] = o[b] + x * s + y * c;
     return p;
   });
-}
-
-std::vector<glm::vec3> vertex_normals(const Mesh& mesh) {
-  std::vector<glm::dvec3> sum(mesh.vertex_count(), glm::dvec3(0.0));
-  if (!mesh.corner_normal.empty()) {
-    for (size_t c = 0; c < mesh.corner_count(); ++c)
-      sum[mesh.corner_vertex[c]] += glm::dvec3(mesh.corner_normal[c]);
-  } else {
-    for (size_t f = 0; f < mesh.face_count(); ++f) {
-      const glm::dvec3 a = face_area_vector(mesh, f);
-      for (uint32_t c = mesh.face_begin[f]; c < mesh.face_begin[f + 1]; ++c)
-        sum[mesh.corner_vertex[c]] += a;
-    }
-  }
-  std::vector<glm::vec3> out(sum.size());
-  for (size_t v = 0; v < sum.size(); ++v) out[v] = normalized_or_zero(sum[v]);
-  return out;
 }
 
 void noise_vertices(Mesh& mesh, const std::vector<uint8_t>& mask, const NoiseParams& np) {

@@ -55,12 +55,7 @@ struct NoiseParams {
 // Displaces vertices by amplitude * noise_fbm3 of their position.
 void noise_vertices(Mesh& mesh, const std::vector<uint8_t>& mask, const NoiseParams& p);
 
-// Unit mean of each vertex's corner normals (summed in corner order), or of
-// its faces' area vectors when the mesh has no normals; zero for an unused
-// vertex or one whose normals cancel.
-std::vector<glm::vec3> vertex_normals(const Mesh& mesh);
-
-// Moves each masked vertex along vertex_normals by offsets[v]. Corner normals
+// Moves each masked vertex along vertex_normals (normals.h) by offsets[v]. Corner normals
 // are then turned with their face: each face's corners rotate by the shortest
 // rotation from the face's old normal to its new one (flat faces stay flat).
 void displace_vertices(Mesh& mesh, const std::vector<uint8_t>& mask,

@@ -297,4 +297,24 @@ std::vector<glm::vec3> smooth_corner_normals(const Mesh& mesh, const Adjacency& 
   return out;
 }
 
+std::vector<glm::vec3> vertex_normals(const Mesh& mesh) {
+  std::vector<glm::dvec3> sum(mesh.vertex_count(), glm::dvec3(0.0));
+  if (!mesh.corner_normal.empty()) {
+    for (size_t c = 0; c < mesh.corner_count(); ++c)
+      sum[mesh.corner_vertex[c]] += glm::dvec3(mesh.corner_normal[c]);
+  } else {
+    for (size_t f = 0; f < mesh.face_count(); ++f) {
+      const glm::dvec3 a = face_area_vector(mesh, f);
+      for (uint32_t c = mesh.face_begin[f]; c < mesh.face_begin[f + 1]; ++c)
+        sum[mesh.corner_vertex[c]] += a;
+    }
+  }
+  std::vector<glm::vec3> out(sum.size());
+  for (size_t v = 0; v < sum.size(); ++v) {
+    const double len = glm::length(sum[v]);
+    out[v] = len > 0.0 ? glm::vec3(sum[v] / len) : glm::vec3(0.0f);
+  }
+  return out;
+}
+
 }  // namespace kiln

@@ -43,4 +43,9 @@ std::vector<glm::vec3> flat_corner_normals(const Mesh& mesh);
 // Interior angle of the face at corner c, in radians (0 at a zero-length edge).
 double corner_angle(const Mesh& mesh, const Adjacency& adj, uint32_t c);
 
+// Unit mean of each vertex's corner normals (summed in corner order), or of
+// its faces' area vectors when the mesh has no normals; zero for an unused
+// vertex or one whose normals cancel.
+std::vector<glm::vec3> vertex_normals(const Mesh& mesh);
+
 }  // namespace kiln
