@@ -1,4 +1,5 @@
 #include "baker/mesh/subdivide.h"
+#include "baker/mesh/validate.h"
 
 #include <cmath>
 #include <map>
@@ -15,9 +16,13 @@
 #include "baker/mesh/primitives.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "support/mesh_fixtures.h"
 #include "support/op_harness.h"
 
 namespace {
+
+using kiln::test::is_closed_manifold;
+using kiln::test::tetrahedron;
 
 using kiln::Mesh;
 
@@ -25,22 +30,6 @@ std::shared_ptr<Mesh> run_subdivide(const Mesh& in, const nlohmann::json& overri
   kiln::test::TestInputs inputs;
   inputs.add("in", std::make_shared<Mesh>(in));
   return std::get<std::shared_ptr<Mesh>>(kiln::test::run_op("mesh.subdivide", overrides, inputs));
-}
-
-// Closed and consistently oriented: every directed edge once, with its twin.
-// Returns the number of undirected edges.
-size_t expect_closed_oriented(const Mesh& m) {
-  std::map<std::pair<uint32_t, uint32_t>, int> edges;
-  for (size_t f = 0; f < m.face_count(); ++f) {
-    const uint32_t b = m.face_begin[f], n = m.face_size(f);
-    for (uint32_t i = 0; i < n; ++i)
-      ++edges[{m.corner_vertex[b + i], m.corner_vertex[b + (i + 1) % n]}];
-  }
-  for (const auto& [e, count] : edges) {
-    EXPECT_EQ(count, 1) << e.first << "->" << e.second;
-    EXPECT_TRUE(edges.count({e.second, e.first})) << "open edge " << e.first << "->" << e.second;
-  }
-  return edges.size() / 2;
 }
 
 void expect_all_quads(const Mesh& m) {
@@ -82,16 +71,6 @@ Mesh pentagon_prism() {
   return m;
 }
 
-Mesh tetrahedron() {
-  Mesh m;
-  m.positions = {{1, 1, 1}, {1, -1, -1}, {-1, 1, -1}, {-1, -1, 1}};
-  m.add_face({0, 1, 2}, {}, {});
-  m.add_face({0, 3, 1}, {}, {});
-  m.add_face({0, 2, 3}, {}, {});
-  m.add_face({1, 3, 2}, {}, {});
-  return m;
-}
-
 void expect_outward_unit_normals(const Mesh& m) {
   ASSERT_EQ(m.corner_normal.size(), m.corner_count());
   for (size_t f = 0; f < m.face_count(); ++f) {
@@ -110,7 +89,8 @@ TEST(MeshSubdivide, CubeTwiceIsClosedWith96QuadsShrunkInward) {
   ASSERT_EQ(kiln::mesh_consistency_error(*out), "");
   EXPECT_EQ(out->face_count(), 96u);
   expect_all_quads(*out);
-  const size_t edges = expect_closed_oriented(*out);
+  EXPECT_TRUE(is_closed_manifold(*out));
+  const size_t edges = kiln::validate_mesh(*out).edges;
   EXPECT_EQ(int(out->vertex_count()) - int(edges) + int(out->face_count()), 2);  // sphere
   const float corner = glm::length(glm::vec3(0.5f));
   for (const glm::vec3& p : out->positions) EXPECT_LT(glm::length(p), corner - 0.05f);
@@ -193,7 +173,8 @@ TEST(MeshSubdivide, TrianglesAndPentagonsBecomeClosedQuadMeshes) {
     ASSERT_EQ(kiln::mesh_consistency_error(*out), "");
     EXPECT_EQ(out->face_count(), in.corner_count() * 4);
     expect_all_quads(*out);
-    const size_t edges = expect_closed_oriented(*out);
+    EXPECT_TRUE(is_closed_manifold(*out));
+    const size_t edges = kiln::validate_mesh(*out).edges;
     EXPECT_EQ(int(out->vertex_count()) - int(edges) + int(out->face_count()), 2);
     expect_outward_unit_normals(*out);
   }
