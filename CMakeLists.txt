@@ -16,6 +16,10 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(KilnDependencies)
 
 add_compile_options(-Wall -Wextra)
+# kiln never reads errno after a math call; without this every sqrt carries a
+# guarded libm call and no loop with one vectorises. Results are unchanged
+# (sqrt is exact either way).
+add_compile_options(-fno-math-errno)
 
 if(KILN_BUILD_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

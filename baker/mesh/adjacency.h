@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "baker/mesh/huge_pages.h"
 #include "baker/mesh/mesh.h"
 #include "baker/mesh/mesh_ids.h"
 
@@ -22,24 +23,24 @@ struct Adjacency {
   // Per half-edge (= corner): the opposite half-edge, kInvalid on boundary
   // edges and on non-manifold edges (more than two corners, or two running
   // the same way).
-  std::vector<uint32_t> opposite;
+  HugeVector<uint32_t> opposite;
   // Per corner: its face.
-  std::vector<uint32_t> corner_face;
+  HugeVector<uint32_t> corner_face;
   // Per vertex: one outgoing half-edge, kInvalid if no face uses the vertex.
   // It is the lowest-index outgoing half-edge without an opposite if there is
   // one (so circulating from it covers a boundary fan), else the lowest-index
   // outgoing half-edge.
-  std::vector<uint32_t> vertex_corner;
+  HugeVector<uint32_t> vertex_corner;
   // Per corner: its undirected edge. Edges are numbered in (min vertex,
   // max vertex) order, the order of Mesh::creases.
-  std::vector<uint32_t> corner_edge;
+  HugeVector<uint32_t> corner_edge;
   // Per edge: its lowest-index corner, and how many corners use it.
-  std::vector<uint32_t> edge_corner;
-  std::vector<uint32_t> edge_uses;
+  HugeVector<uint32_t> edge_corner;
+  HugeVector<uint32_t> edge_uses;
 
   // Workspace of build_adjacency, kept so that rebuilding into the same
   // Adjacency allocates nothing once its arrays have grown; no meaning after.
-  std::vector<uint32_t> build_scratch;
+  HugeVector<uint32_t> build_scratch;
 
   // The element counts of the mesh this was built from.
   size_t built_vertices = 0, built_faces = 0, built_corners = 0;

@@ -30,7 +30,7 @@ struct Region {
 size_t extrude_faces(Mesh& mesh, const std::vector<uint8_t>& face_mask, const ExtrudeOptions& o) {
   const size_t nf = mesh.face_count();
   const Adjacency adj = build_adjacency(mesh);
-  const std::vector<uint32_t>& corner_face = adj.corner_face;
+  const auto& corner_face = adj.corner_face;
 
   // A selected face's half-edge whose opposite is also selected joins the two
   // faces' regions; one without a selected opposite (an unselected

@@ -51,28 +51,76 @@ std::vector<glm::vec3> flat_corner_normals(const Mesh& mesh) {
 
 namespace {
 
-// atan(x) for x in [0, 1]: Cephes' atanf (one range reduction, a degree-9
-// odd polynomial), about 1e-7 relative error; a quarter of libm's time.
-float atan_unit(float x) {
-  float y = 0.0f;
-  if (x > 0.41421356f) {
-    y = std::numbers::pi_v<float> / 4.0f;
-    x = (x - 1.0f) / (x + 1.0f);
-  }
-  const float z = x * x;
-  return y + ((((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z -
-               3.33329491539e-1f) *
-                  z * x +
-              x);
+// acos(x), x clamped to [-1, 1]: Abramowitz and Stegun 4.4.46, one sqrt and
+// a degree-7 polynomial, no division; |error| <= 2e-8 before float rounding.
+// Hand-written because libm's acosf costs several times as much and the fan
+// walk takes one per corner.
+float acos_fast(float x) {
+  const float a = std::min(std::abs(x), 1.0f);
+  // Estrin's scheme: a short dependency chain, so corners overlap.
+  const float a2 = a * a, a4 = a2 * a2;
+  const float p =
+      (1.5707963050f - 0.2145988016f * a) + (0.0889789874f - 0.0501743046f * a) * a2 +
+      ((0.0308918810f - 0.0170881256f * a) + (0.0066700901f - 0.0012624911f * a) * a2) * a4;
+  const float r = std::sqrt(1.0f - a) * p;
+  return x < 0.0f ? std::numbers::pi_v<float> - r : r;
 }
 
-// atan2(s, d) for s >= 0, in [0, pi]: the angle with sine ~ s and cosine ~ d.
-float angle_from(float s, float d) {
-  const float ad = std::abs(d);
-  if (s == 0.0f && ad == 0.0f) return 0.0f;
-  const float a =
-      s <= ad ? atan_unit(s / ad) : std::numbers::pi_v<float> / 2.0f - atan_unit(ad / s);
-  return d < 0.0f ? std::numbers::pi_v<float> - a : a;
+// The unit vector along d, or zero (and false) for a zero vector.
+bool unit_edge(glm::vec3 d, glm::vec3& out) {
+  const float l2 = glm::dot(d, d);
+  if (l2 == 0.0f) {
+    out = glm::vec3(0.0f);
+    return false;
+  }
+  out = d * (1.0f / std::sqrt(l2));
+  return true;
+}
+
+typedef float f32x4 __attribute__((vector_size(16)));
+typedef int32_t i32x4 __attribute__((vector_size(16)));
+
+f32x4 sqrt4(f32x4 v) {
+  for (int i = 0; i < 4; ++i) v[i] = std::sqrt(v[i]);  // one sqrtps
+  return v;
+}
+
+// acos_fast on four lanes.
+f32x4 acos_fast4(f32x4 x) {
+  const f32x4 zero{}, one = zero + 1.0f;
+  f32x4 a = x < zero ? -x : x;
+  a = a > one ? one : a;
+  const f32x4 a2 = a * a, a4 = a2 * a2;
+  const f32x4 p =
+      (1.5707963050f - 0.2145988016f * a) + (0.0889789874f - 0.0501743046f * a) * a2 +
+      ((0.0308918810f - 0.0170881256f * a) + (0.0066700901f - 0.0012624911f * a) * a2) * a4;
+  const f32x4 r = sqrt4(one - a) * p;
+  return x < zero ? std::numbers::pi_v<float> - r : r;
+}
+
+// The interior angles of a quad with corner positions p[0..3], 0 at a
+// zero-length edge: the same arithmetic as acos_fast over unit edges, with
+// the four corners in the lanes of one vector (quads are the common face).
+f32x4 quad_angles(const glm::vec3 p[4]) {
+  f32x4 ex, ey, ez;  // edge i runs from corner i to corner i + 1
+  for (int i = 0; i < 4; ++i) {
+    const glm::vec3 e = p[(i + 1) & 3] - p[i];
+    ex[i] = e.x;
+    ey[i] = e.y;
+    ez[i] = e.z;
+  }
+  const f32x4 zero{}, one = zero + 1.0f;
+  const f32x4 l2 = ex * ex + ey * ey + ez * ez;
+  const f32x4 inv = l2 > zero ? one / sqrt4(l2) : zero;
+  ex *= inv;
+  ey *= inv;
+  ez *= inv;
+  // Corner i lies between edge i - 1 (reversed) and edge i.
+  const i32x4 back{3, 0, 1, 2};
+  const f32x4 d = -(__builtin_shuffle(ex, back) * ex + __builtin_shuffle(ey, back) * ey +
+                    __builtin_shuffle(ez, back) * ez);
+  const f32x4 angle = acos_fast4(d);
+  return (inv > zero) & (__builtin_shuffle(inv, back) > zero) ? angle : zero;
 }
 
 // What the fan walk needs about a mesh, with its options folded in.
@@ -95,15 +143,14 @@ struct NormalContext {
     const float len = glm::length(a);
     return len > 0.0f ? a / len : glm::vec3(0.0f);
   }
-  // Interior angle at corner c of face f, 0 at a zero-length edge. The
-  // angle from |a x d| and a . d stays accurate near 0 and pi.
+  // Interior angle at corner c of face f, 0 at a zero-length edge.
   float angle(uint32_t f, uint32_t c) const {
     const uint32_t b = fb[f], e = fb[f + 1];
     const glm::vec3 p = pos[cv[c]];
-    const glm::vec3 a = pos[cv[c + 1 == e ? b : c + 1]] - p;
-    const glm::vec3 d = pos[cv[c == b ? e - 1 : c - 1]] - p;
-    if (glm::dot(a, a) == 0.0f || glm::dot(d, d) == 0.0f) return 0.0f;
-    return angle_from(glm::length(glm::cross(a, d)), glm::dot(a, d));
+    glm::vec3 a, d;
+    const bool ok = unit_edge(pos[cv[c + 1 == e ? b : c + 1]] - p, a);
+    return unit_edge(pos[cv[c == b ? e - 1 : c - 1]] - p, d) && ok ? acos_fast(glm::dot(a, d))
+                                                                   : 0.0f;
   }
   uint32_t prev(uint32_t c) const {
     const uint32_t f = adj.corner_face[c];
@@ -118,12 +165,21 @@ struct NormalContext {
                                });
     return it != creases->end() && it->a == key.a && it->b == key.b && it->weight > 0.0f;
   }
-  // Can normals be shared between faces with unit normals n and m across the
-  // edge u-w? A tolerance of a few float ulps so that 180 degrees smooths
-  // folded-over faces and coplanar faces count as coplanar.
-  bool smooth(glm::vec3 n, glm::vec3 m, uint32_t u, uint32_t w) const {
-    return glm::dot(n, m) >= cos_limit - 1e-6f && !creased(u, w);
+  // Can normals be shared across the edge u-w between two corners with
+  // weighted normals a and b (of lengths la and lb)? That is: is the angle
+  // between their faces at most the smoothing angle. A tolerance of a few
+  // float ulps so that 180 degrees smooths folded-over faces and coplanar
+  // faces count as coplanar; a face without area counts as perpendicular.
+  bool smooth(glm::vec3 a, float la, glm::vec3 b, float lb, uint32_t u, uint32_t w) const {
+    const float limit = cos_limit - 1e-6f;
+    const bool within = la > 0.0f && lb > 0.0f ? glm::dot(a, b) >= limit * la * lb : limit <= 0.0f;
+    return within && !creased(u, w);
   }
+  // A corner's weighted normal: its face's unit normal n times its interior
+  // angle, which is floored far below any real angle so that a corner on a
+  // zero-length edge still carries its face's direction (for the smoothing
+  // test and a run of nothing else) while adding nothing to a sum.
+  static glm::vec3 weighted_normal(glm::vec3 n, float angle) { return n * std::max(angle, 1e-12f); }
 };
 
 // Fans up to this many corners are summed from stack arrays; longer ones
@@ -145,7 +201,8 @@ size_t fan_normals(const NormalContext& ctx, uint32_t v, glm::vec3* out) {
   // and copying it stalls on store forwarding.
   uint32_t corner[kFanMax], prev_vertex[kFanMax];
   bool smooth_to_next[kFanMax];
-  glm::vec3 face_n[kFanMax], weighted[kFanMax];
+  glm::vec3 weighted[kFanMax];
+  float weight[kFanMax];
   size_t k = 0;
   uint32_t h = h0;
   do {
@@ -159,19 +216,20 @@ size_t fan_normals(const NormalContext& ctx, uint32_t v, glm::vec3* out) {
       } while (h != kInvalid && h != h0);
       return n;
     }
-    const uint32_t f = ctx.adj.corner_face[h];
     const uint32_t p = ctx.prev(h);
     corner[k] = h;
     prev_vertex[k] = ctx.cv[p];
-    face_n[k] = out[h];
-    weighted[k] = face_n[k] * ctx.angle(f, h);
+    weighted[k] = out[h];
+    weight[k] = glm::length(weighted[k]);
     ++k;
     h = ctx.adj.opposite[p];
   } while (h != kInvalid && h != h0);
   // Crossing from corner i to i + 1 crosses the edge of prev(corner i).
   for (size_t i = 0; i + 1 < k; ++i)
-    smooth_to_next[i] = ctx.smooth(face_n[i], face_n[i + 1], v, prev_vertex[i]);
-  smooth_to_next[k - 1] = h == h0 && ctx.smooth(face_n[k - 1], face_n[0], v, prev_vertex[k - 1]);
+    smooth_to_next[i] =
+        ctx.smooth(weighted[i], weight[i], weighted[i + 1], weight[i + 1], v, prev_vertex[i]);
+  smooth_to_next[k - 1] = h == h0 && ctx.smooth(weighted[k - 1], weight[k - 1], weighted[0],
+                                                weight[0], v, prev_vertex[k - 1]);
   size_t first = k;  // a run start: just after a hard crossing
   for (size_t i = 0; i < k && first == k; ++i)
     if (!smooth_to_next[i]) first = (i + 1) % k;
@@ -180,23 +238,22 @@ size_t fan_normals(const NormalContext& ctx, uint32_t v, glm::vec3* out) {
     for (size_t i = 1; i < k; ++i)
       if (corner[i] < corner[first]) first = i;
   }
-  for (size_t done = 0; done < k;) {
+  for (size_t done = 0, i = first; done < k;) {
+    // One smooth run from i: sum it, then write its corners.
     glm::vec3 sum(0.0f);
     size_t len = 0;
-    for (;;) {
-      const size_t i = (first + len) % k;
-      sum += weighted[i];
+    for (size_t j = i;;) {
+      sum += weighted[j];
       ++len;
-      if (!smooth_to_next[i] || done + len == k) break;
+      if (!smooth_to_next[j] || done + len == k) break;
+      if (++j == k) j = 0;
     }
     const float l = glm::length(sum);
-    for (size_t j = 0; j < len; ++j) {
-      const size_t i = (first + j) % k;
-      out[corner[i]] =
-          l > 0.0f ? sum / l : (face_n[i] != glm::vec3(0.0f) ? face_n[i] : glm::vec3(0, 0, 1));
+    for (size_t n = 0; n < len; ++n) {
+      out[corner[i]] = l > 0.0f ? sum / l : glm::vec3(0, 0, 1);
+      if (++i == k) i = 0;
     }
     done += len;
-    first = (first + len) % k;
   }
   return k;
 }
@@ -211,9 +268,10 @@ glm::vec3 lone_corner_normal(const NormalContext& ctx, uint32_t c) {
   };
   auto across = [&](uint32_t h) {  // across the edge of half-edge h
     const uint32_t o = adj.opposite[h];
-    return o != kInvalid &&
-           ctx.smooth(ctx.face_unit_normal(adj.corner_face[h]),
-                      ctx.face_unit_normal(adj.corner_face[o]), ctx.cv[h], ctx.cv[o]);
+    if (o == kInvalid) return false;
+    const glm::vec3 a = ctx.face_unit_normal(adj.corner_face[h]);
+    const glm::vec3 b = ctx.face_unit_normal(adj.corner_face[o]);
+    return ctx.smooth(a, glm::length(a), b, glm::length(b), ctx.cv[h], ctx.cv[o]);
   };
   auto cw = [&](uint32_t h) { return across(h) ? next(adj.opposite[h]) : kInvalid; };
   auto ccw = [&](uint32_t h) {
@@ -233,14 +291,12 @@ glm::vec3 lone_corner_normal(const NormalContext& ctx, uint32_t c) {
   if (closed) first = lowest;
   auto weighted = [&](uint32_t h) {
     const uint32_t f = adj.corner_face[h];
-    return ctx.face_unit_normal(f) * ctx.angle(f, h);
+    return NormalContext::weighted_normal(ctx.face_unit_normal(f), ctx.angle(f, h));
   };
   glm::vec3 sum = weighted(first);
   for (uint32_t h = ccw(first); h != kInvalid && h != first; h = ccw(h)) sum += weighted(h);
   const float l = glm::length(sum);
-  if (l > 0.0f) return sum / l;
-  const glm::vec3 n = ctx.face_unit_normal(adj.corner_face[c]);
-  return n != glm::vec3(0.0f) ? n : glm::vec3(0, 0, 1);
+  return l > 0.0f ? sum / l : glm::vec3(0, 0, 1);
 }
 
 }  // namespace
@@ -257,11 +313,24 @@ void smooth_corner_normals(const Mesh& mesh, const Adjacency& adj, const NormalO
       float(std::cos(double(std::clamp(options.smoothing_angle_degrees, 0.0f, 180.0f)) *
                      std::numbers::pi / 180.0))};
   resize_huge(out, nc);
-  // Face normals once per face, parked in the face's own corners: each fan
+  // Weighted corner normals face by face, parked in the corners: each fan
   // reads exactly the corners it then overwrites.
   parallel_over(mesh.face_count(), 4096, [&](size_t f) {
     const glm::vec3 n = ctx.face_unit_normal(uint32_t(f));
-    std::fill(out.begin() + mesh.face_begin[f], out.begin() + mesh.face_begin[f + 1], n);
+    const uint32_t b = mesh.face_begin[f], e = mesh.face_begin[f + 1];
+    if (n == glm::vec3(0.0f)) {
+      std::fill(out.begin() + b, out.begin() + e, n);
+      return;
+    }
+    if (e - b == 4) {
+      const glm::vec3 p[4] = {ctx.pos[ctx.cv[b]], ctx.pos[ctx.cv[b + 1]], ctx.pos[ctx.cv[b + 2]],
+                              ctx.pos[ctx.cv[b + 3]]};
+      const f32x4 angle = quad_angles(p);
+      for (uint32_t i = 0; i < 4; ++i) out[b + i] = NormalContext::weighted_normal(n, angle[i]);
+      return;
+    }
+    for (uint32_t c = b; c < e; ++c)
+      out[c] = NormalContext::weighted_normal(n, ctx.angle(uint32_t(f), c));
   });
   std::atomic<size_t> written{0};
   tbb::parallel_for(

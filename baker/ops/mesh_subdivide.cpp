@@ -31,7 +31,7 @@ Value run_subdivide(OpContext& ctx) {
 
 OpSpec subdivide_spec() {
   return mesh_op_spec(
-      "mesh.subdivide", 2,
+      "mesh.subdivide", 3,
       "Catmull-Clark subdivision (OpenSubdiv) with edge creases, face-varying UVs and colours, "
       "smooth normals.",
       {

@@ -48,7 +48,7 @@ Value run_normals(OpContext& ctx) {
 
 OpSpec normals_spec() {
   return mesh_op_spec(
-      "mesh.normals", 2,
+      "mesh.normals", 3,
       "Recomputes corner normals: flat, or angle-weighted and smooth across edges below the "
       "smoothing angle; drops tangents.",
       {

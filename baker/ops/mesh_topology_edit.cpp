@@ -58,7 +58,7 @@ Value run_smooth(OpContext& ctx) {
 
 OpSpec smooth_spec() {
   return mesh_op_spec(
-      "mesh.smooth", 2,
+      "mesh.smooth", 3,
       "Laplacian or Taubin smoothing of positions with uniform weights; normals recomputed "
       "smooth.",
       {
@@ -138,7 +138,7 @@ Value run_bevel(OpContext& ctx) {
 
 OpSpec bevel_spec() {
   return mesh_op_spec(
-      "mesh.bevel", 1,
+      "mesh.bevel", 2,
       "Chamfers (1 segment) or rounds edges sharper than an angle or between selected vertices; "
       "faces keep their planes, vertices with 3+ bevelled edges get a corner patch, and the new "
       "faces end up selected. Bevelled edges need two faces and their vertices closed fans; a "
