@@ -14,7 +14,7 @@ foreach(src ${KILN_UNIT_TEST_SOURCES})
 endforeach()
 
 # Benchmarks are built, not run by ctest: `build/tests/kiln_bench`.
-file(GLOB KILN_BENCH_SOURCES CONFIGURE_DEPENDS bench/*_bench.cpp)
+file(GLOB KILN_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
 if(KILN_BENCH_SOURCES)
   add_executable(kiln_bench ${KILN_BENCH_SOURCES})
   target_link_libraries(kiln_bench PRIVATE kiln_engine benchmark::benchmark GTest::gtest)

@@ -315,6 +315,7 @@ Mesh subdivide_catmull_clark(const Mesh& mesh, const SubdivideOptions& options) 
       return x.a != y.a ? x.a < y.a : x.b < y.b;
     });
   }
+  if (!options.normals) return out;
   // The limit surface is smooth except along creases that stay sharp.
   NormalOptions normals;
   normals.smoothing_angle_degrees = 180.0f;

@@ -23,6 +23,10 @@ struct SubdivideOptions {
   int levels = 1;
   SubdivBoundary boundary = SubdivBoundary::edges_and_corners;
   SubdivFVarLinear fvar_linear = SubdivFVarLinear::corners_plus1;
+  // Recompute smooth corner normals on the result; false leaves them empty,
+  // for a later normals pass of one's own (the packer shades faces flat
+  // without any).
+  bool normals = true;
 };
 
 // The most levels subdivide_catmull_clark accepts.
@@ -40,7 +44,8 @@ size_t subdivided_face_count(const Mesh& mesh, int levels);
 // face-varying (seams kept), materials and face selection pass to child faces,
 // a child vertex is selected when all its parents are; tangents are dropped
 // and corner normals recomputed by smooth_corner_normals, smooth across every
-// edge but the creased ones (angle-weighted). levels 0
+// edge but the creased ones (angle-weighted), unless options.normals is
+// false (then there are none). levels 0
 // returns the mesh unchanged. Requires a consistent mesh,
 // 0 <= levels <= kMaxSubdivideLevels and subdivided_face_count <= kMaxSubdivideFaces;
 // throws std::invalid_argument otherwise.

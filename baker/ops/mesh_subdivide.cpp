@@ -20,6 +20,7 @@ Value run_subdivide(OpContext& ctx) {
                                       "corners_plus2", "boundaries", "all"};
   for (int i = 0; i < 6; ++i)
     if (fvar == kFVar[i]) o.fvar_linear = SubdivFVarLinear(i);
+  o.normals = ctx.param_bool("normals");
   std::shared_ptr<const Mesh> in = ctx.share_as<Mesh>(0);
   const size_t faces = subdivided_face_count(*in, o.levels);
   if (faces > kMaxSubdivideFaces)
@@ -44,6 +45,9 @@ OpSpec subdivide_spec() {
               {"none", "corners", "corners_plus1", "corners_plus2", "boundaries", "all"},
               "corners_plus1",
               "Where UVs and colours interpolate linearly (OpenSubdiv FVarLinear)."),
+          ParamSpec::Boolean("normals", true,
+                             "Smooth corner normals on the result; off leaves none, for a later "
+                             "mesh.normals (faces then shade flat)."),
       },
       run_subdivide);
 }

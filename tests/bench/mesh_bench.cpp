@@ -83,8 +83,10 @@ std::unique_ptr<OMesh> build_openmesh(const Mesh& m) {
   return om;
 }
 
+// Best of `runs` timed calls of f, after one untimed warm-up call.
 template <class F>
 double best_seconds(int runs, F&& f) {
+  f();
   double best = 1e30;
   for (int i = 0; i < runs; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -136,6 +138,7 @@ void set_ratio(benchmark::State& state, double baseline_seconds) {
 void BM_MeshAdjacency_Kiln(benchmark::State& state) {
   const Mesh& m = grid_mesh();
   const double baseline = openmesh_build_seconds();
+  benchmark::DoNotOptimize(kiln::build_adjacency(m).opposite.data());  // warm-up
   for (auto _ : state) {
     kiln::Adjacency adj = kiln::build_adjacency(m);
     benchmark::DoNotOptimize(adj.opposite.data());
@@ -149,6 +152,7 @@ BENCHMARK(BM_MeshAdjacency_Kiln)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_MeshAdjacency_OpenMesh(benchmark::State& state) {
   const Mesh& m = grid_mesh();
+  benchmark::DoNotOptimize(build_openmesh(m).get());  // warm-up
   for (auto _ : state) {
     auto om = build_openmesh(m);
     benchmark::DoNotOptimize(om.get());

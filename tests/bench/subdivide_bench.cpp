@@ -1,10 +1,12 @@
 // Catmull-Clark benchmarks: kiln's subdivide_catmull_clark (OpenSubdiv
-// refinement, primvars side by side, smooth normals) against OpenMesh's
-// CatmullClarkT on the same 316 x 316 quad grid, two levels (about 100k faces
-// to 1.6M). The counter `x_openmesh` is OpenMesh's time (best of 3, measured
-// in this run) divided by kiln's: above 1 kiln is faster. CatmullClarkT
-// computes no normals; kiln's time includes its corner normals (and the
-// adjacency they need) on the refined mesh.
+// refinement, primvars side by side) against OpenMesh's CatmullClarkT on the
+// same 316 x 316 quad grid, two levels (about 100k faces to 1.6M). The
+// counter `x_openmesh` is OpenMesh's time (best of 3 after a warm-up,
+// measured in this run) divided by kiln's: above 1 kiln is faster.
+// CatmullClarkT computes no normals, so the like-for-like figure is
+// BM_SubdivideKilnGrid316 with normals off; BM_SubdivideKilnGrid316Normals
+// adds kiln's default smooth corner normals (and the adjacency they need) on
+// the refined mesh. Every side runs once untimed first.
 //
 //   build/tests/kiln_bench --benchmark_filter=Subdivide
 #include <algorithm>
@@ -71,6 +73,7 @@ double g_openmesh_seconds = 0.0;
 
 double openmesh_baseline(const OmMesh& base) {
   if (g_openmesh_seconds == 0.0) {
+    openmesh_once(base);  // warm-up
     double best = 1e30;
     for (int i = 0; i < 3; ++i) best = std::min(best, openmesh_once(base));
     g_openmesh_seconds = best;
@@ -78,12 +81,16 @@ double openmesh_baseline(const OmMesh& base) {
   return g_openmesh_seconds;
 }
 
-void BM_SubdivideKilnGrid316(benchmark::State& state) {
+void subdivide_kiln(benchmark::State& state, bool normals) {
   const kiln::Mesh grid = kiln_grid();
   const double baseline = openmesh_baseline(openmesh_grid(grid));
+  kiln::SubdivideOptions options;
+  options.levels = kLevels;
+  options.normals = normals;
+  benchmark::DoNotOptimize(kiln::subdivide_catmull_clark(grid, options).positions.data());
   size_t faces = 0;
   for (auto _ : state) {
-    kiln::Mesh out = kiln::subdivide_catmull_clark(grid, {kLevels});
+    kiln::Mesh out = kiln::subdivide_catmull_clark(grid, options);
     faces = out.face_count();
     benchmark::DoNotOptimize(out.positions.data());
   }
@@ -92,10 +99,23 @@ void BM_SubdivideKilnGrid316(benchmark::State& state) {
   state.counters["x_openmesh"] =
       benchmark::Counter(baseline * double(state.iterations()), benchmark::Counter::kIsRate);
 }
+
+void BM_SubdivideKilnGrid316(benchmark::State& state) {
+  subdivide_kiln(state, false);
+}
 BENCHMARK(BM_SubdivideKilnGrid316)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+
+void BM_SubdivideKilnGrid316Normals(benchmark::State& state) {
+  subdivide_kiln(state, true);
+}
+BENCHMARK(BM_SubdivideKilnGrid316Normals)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(1.0);
 
 void BM_SubdivideOpenMeshGrid316(benchmark::State& state) {
   const OmMesh base = openmesh_grid(kiln_grid());
+  openmesh_once(base);  // warm-up
   for (auto _ : state) {
     state.PauseTiming();
     OmMesh m = base;

@@ -124,9 +124,12 @@ void BM_OiioGaussian2048_R16(benchmark::State& state) {
 }
 BENCHMARK(BM_OiioGaussian2048_R16)->UseRealTime()->Unit(benchmark::kMillisecond);
 
+}  // namespace
+
 // Every registered texture op at 1024x1024 with its default parameters;
 // inputs are a noise texture (import needs a file and is left out).
-void register_op_benchmarks() {
+void register_texture_op_benchmarks() {
+  g_memcpy_bytes_per_second = measure_memcpy(size_t(2048) * 2048 * 8);
   for (const kiln::OpSpec* spec : kiln::Registry::global().all()) {
     if (spec->output != kiln::ValueType::texture || spec->name == "texture.import") continue;
     bool texture_inputs = true;
@@ -155,16 +158,4 @@ void register_op_benchmarks() {
         ->UseRealTime()
         ->Unit(benchmark::kMillisecond);
   }
-}
-
-}  // namespace
-
-int main(int argc, char** argv) {
-  g_memcpy_bytes_per_second = measure_memcpy(size_t(2048) * 2048 * 8);
-  register_op_benchmarks();
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
 }

@@ -266,6 +266,18 @@ TEST(MeshSubdivide, OpenGridBoundaryRuleChoosesWhetherCornersStay) {
   EXPECT_EQ(pinned->face_count(), 16u);
 }
 
+TEST(MeshSubdivide, NormalsOffLeavesNoneAndTheSameSurface) {
+  const Mesh cube = kiln::make_cube(glm::vec3(1.0f), glm::ivec3(2));
+  const auto with = run_subdivide(cube, {{"levels", 2}});
+  const auto without = run_subdivide(cube, {{"levels", 2}, {"normals", false}});
+  ASSERT_FALSE(with->corner_normal.empty());
+  EXPECT_TRUE(without->corner_normal.empty());
+  EXPECT_EQ(kiln::mesh_consistency_error(*without), "");
+  EXPECT_EQ(with->positions, without->positions);
+  EXPECT_EQ(with->corner_vertex, without->corner_vertex);
+  EXPECT_EQ(with->corner_uv0, without->corner_uv0);
+}
+
 TEST(MeshSubdivide, FaceCapNamesLevels) {
   const Mesh big = kiln::make_cube(glm::vec3(1.0f), glm::ivec3(256));  // 393216 quads
   try {
