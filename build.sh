@@ -17,14 +17,17 @@ build() {
 }
 
 fuzz() {
-  # The project-parser fuzzer needs clang's libFuzzer; a short run in every
-  # test pass, longer ones with FUZZ_SECONDS=600 ./build.sh fuzz.
+  # The project-parser and pack-reader fuzzers need clang's libFuzzer; a short
+  # run of each in every test pass, longer ones with FUZZ_SECONDS=600 ./build.sh fuzz.
   CC=clang CXX=clang++ cmake -S . -B "$BUILD_DIR-fuzz" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DKILN_BUILD_TESTS=OFF -DKILN_BUILD_FUZZ=ON
-  cmake --build "$BUILD_DIR-fuzz" -j "$JOBS" --target fuzz_project
-  mkdir -p "$BUILD_DIR-fuzz/corpus"
-  "$BUILD_DIR-fuzz/tests/fuzz/fuzz_project" -max_total_time="${FUZZ_SECONDS:-30}" -timeout=10 \
-    -rss_limit_mb=2048 -print_final_stats=1 "$BUILD_DIR-fuzz/corpus" tests/fuzz/corpus/project
+  cmake --build "$BUILD_DIR-fuzz" -j "$JOBS" --target fuzz_project fuzz_pack
+  for target in project pack; do
+    mkdir -p "$BUILD_DIR-fuzz/corpus-$target"
+    "$BUILD_DIR-fuzz/tests/fuzz/fuzz_$target" -max_total_time="${FUZZ_SECONDS:-30}" -timeout=10 \
+      -rss_limit_mb=2048 -print_final_stats=1 "$BUILD_DIR-fuzz/corpus-$target" \
+      "tests/fuzz/corpus/$target"
+  done
 }
 
 case "${1:-}" in
@@ -38,9 +41,9 @@ case "${1:-}" in
     npm ci --prefix tests/tools --no-audit --no-fund --loglevel=error
     ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS" | tee "$BUILD_DIR/ctest.log"
     fuzz
-    # One closing line for the whole run: ctest's tests plus the fuzz run.
+    # One closing line for the whole run: ctest's tests plus the two fuzz runs.
     total=$(sed -n 's/.*tests failed out of \([0-9]*\).*/\1/p' "$BUILD_DIR/ctest.log" | tail -n 1)
-    echo "tests: $((total + 1)) passed, 0 failed"
+    echo "tests: $((total + 2)) passed, 0 failed"
     ;;
   fuzz) deps; fuzz ;;
   *)

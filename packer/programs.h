@@ -21,7 +21,7 @@ enum class ColorStorage { float32, unorm8 };
 enum class SpriteSource { vertices, faces };  // faces: one quad per face centre
 
 struct ProgramOptions {
-  std::string program = "static";  // one of program_names()
+  std::string program = "static";  // one of known_programs() (baker/graph/graph.h)
   // Vertex attributes of static and dynamic, in this order in the vertex:
   // "position" (required) then any of "normal", "tangent", "uv0", "uv1", "color0".
   // A missing normal is computed flat, missing UVs and tangents are zero,
@@ -34,9 +34,6 @@ struct ProgramOptions {
   SpriteSource sprite_source = SpriteSource::vertices;
   float sprite_size = 1.0f;  // quad side, in mesh units
 };
-
-// The program names an export may use, in documentation order.
-const std::vector<std::string>& program_names();
 
 // The GeoBuffers of `mesh` under options.program. Throws std::runtime_error
 // with a message fit for the user (it is prefixed with the export's name)

@@ -12,7 +12,8 @@ using nlohmann::json;
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& known_programs() {
-  static const std::vector<std::string> programs{"static"};
+  static const std::vector<std::string> programs{"static",     "dynamic",  "sprites", "trees",
+                                                 "thicklines", "outlines", "finns",   "shadow"};
   return programs;
 }
 

@@ -360,7 +360,10 @@ class Loader {
         d_.error(doc(di), ptr, "", "expected an export object {\"name\", ...}, " + found_text(e));
         continue;
       }
-      check_keys(di, e, ptr, "", {"name", "mesh", "texture", "materials", "program"}, "an export");
+      check_keys(
+          di, e, ptr, "",
+          {"name", "mesh", "texture", "materials", "program", "vertex", "compression", "sprites"},
+          "an export");
       ExportDecl x;
       x.doc = di;
       x.pointer = ptr;
@@ -409,6 +412,16 @@ class Loader {
           d_.error(doc(di), ptr + "/program", "", "\"program\" applies to mesh exports only");
         else if (expect_string(di, e["program"], ptr + "/program", "", "a program name"))
           x.program = e["program"].get<std::string>();
+      }
+      for (auto [key, field] :
+           {std::pair{"vertex", &x.vertex}, std::pair{"compression", &x.compression},
+            std::pair{"sprites", &x.sprites}}) {
+        if (!e.contains(key)) continue;
+        if (has_tex)
+          d_.error(doc(di), ptr + "/" + key, "",
+                   fmt::format("\"{}\" applies to mesh exports only", key));
+        else
+          *field = e[key];
       }
       if (ok) p_.exports.push_back(std::move(x));
     }

@@ -47,6 +47,11 @@ struct ExportDecl {
   std::string texture;  // op id, or empty
   std::vector<std::string> materials;
   std::string program = "static";
+  // Mesh-preparation settings, as written (null when absent); their values
+  // are checked where they are used (baker/bake/export_options.h).
+  nlohmann::json vertex;       // {"attributes": [...], "position": ..., ...}
+  nlohmann::json compression;  // "zstd", "meshopt", ...
+  nlohmann::json sprites;      // {"source": ..., "size": ...}
   size_t doc = 0;
   std::string pointer;  // "/exports/0"
 };

@@ -2,3 +2,7 @@
 add_executable(fuzz_project fuzz_project.cpp)
 target_link_libraries(fuzz_project PRIVATE kiln_core kiln_ops)
 target_link_options(fuzz_project PRIVATE -fsanitize=fuzzer)
+
+add_executable(fuzz_pack fuzz_pack.cpp)
+target_link_libraries(fuzz_pack PRIVATE kiln_pack)
+target_link_options(fuzz_pack PRIVATE -fsanitize=fuzzer)
