@@ -1,0 +1,105 @@
+// The `thicklines` GeoBuffer program: one quad per edge, ends and sides,
+// quad triangles, slots, index width.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <set>
+#include <stdexcept>
+#include <vector>
+
+#include "baker/mesh/primitives.h"
+#include "packer/program_lines.h"
+
+namespace kiln {
+namespace {
+
+glm::vec4 read(const GeoBuffer& g, uint32_t i, const char* semantic) {
+  const VertexAttribute* a = g.layout.find(semantic);
+  EXPECT_NE(a, nullptr) << semantic;
+  if (!a) return glm::vec4(NAN);
+  glm::vec4 v(0.0f);
+  std::memcpy(&v[0], g.vertices.data() + size_t(i) * g.layout.stride + a->offset,
+              vertex_format_size(a->format));
+  return v;
+}
+glm::vec3 read3(const GeoBuffer& g, uint32_t i, const char* semantic) {
+  return glm::vec3(read(g, i, semantic));
+}
+
+uint32_t index_at(const GeoBuffer& g, size_t i) {
+  uint32_t v = 0;
+  std::memcpy(&v, g.indices.data() + g.index_size * i, g.index_size);
+  return v;
+}
+
+TEST(ProgramThicklines, CubeGivesTwelveQuadsWhoseOtherEndIsTheOppositeEnd) {
+  const std::vector<GeoBuffer> out = build_thicklines(make_cube({1, 1, 1}, glm::ivec3(1)), {});
+  ASSERT_EQ(out.size(), 1u);
+  const GeoBuffer& g = out[0];
+  EXPECT_EQ(g.program, "thicklines");
+  EXPECT_EQ(g.primitive, Primitive::Triangles);
+  EXPECT_EQ(g.index_source, IndexSource::Own);
+  ASSERT_EQ(g.vertex_count, 48u);
+  EXPECT_EQ(g.vertices.size(), 48u * g.layout.stride);
+  ASSERT_EQ(g.index_count, 72u);
+  EXPECT_EQ(g.index_size, 2u);
+  EXPECT_EQ(g.indices.size(), 144u);
+  EXPECT_EQ(g.bounds_min, glm::vec3(-0.5f));
+  EXPECT_EQ(g.bounds_max, glm::vec3(0.5f));
+  std::set<std::vector<float>> edges;
+  for (uint32_t q = 0; q < 12; ++q) {
+    const uint32_t v = 4 * q;
+    const glm::vec3 a = read3(g, v, "position"), b = read3(g, v + 1, "position");
+    EXPECT_FLOAT_EQ(glm::length(b - a), 1.0f);
+    edges.insert({a.x, a.y, a.z, b.x, b.y, b.z});
+    // A side -1, B side -1, B side +1, A side +1.
+    EXPECT_EQ(read3(g, v + 2, "position"), b);
+    EXPECT_EQ(read3(g, v + 3, "position"), a);
+    EXPECT_EQ(read3(g, v, "other_end"), b);
+    EXPECT_EQ(read3(g, v + 1, "other_end"), a);
+    EXPECT_EQ(read3(g, v + 2, "other_end"), a);
+    EXPECT_EQ(read3(g, v + 3, "other_end"), b);
+    EXPECT_EQ(read(g, v, "side").x, -1.0f);
+    EXPECT_EQ(read(g, v + 1, "side").x, -1.0f);
+    EXPECT_EQ(read(g, v + 2, "side").x, 1.0f);
+    EXPECT_EQ(read(g, v + 3, "side").x, 1.0f);
+    const uint32_t expected[6] = {v, v + 1, v + 2, v, v + 2, v + 3};
+    for (uint32_t i = 0; i < 6; ++i) EXPECT_EQ(index_at(g, 6 * q + i), expected[i]);
+  }
+  EXPECT_EQ(edges.size(), 12u);
+}
+
+TEST(ProgramThicklines, IndexWidthSwitchesAbove65535Vertices) {
+  // A 90 x 90 grid has 2 * 90 * 91 = 16380 edges: 65520 vertices; 91 x 91
+  // has 16744 edges: 66976 vertices.
+  const GeoBuffer narrow = build_thicklines(make_grid({1, 1}, {90, 90}), {}).at(0);
+  ASSERT_EQ(narrow.vertex_count, 65520u);
+  EXPECT_EQ(narrow.index_size, 2u);
+  const GeoBuffer wide = build_thicklines(make_grid({1, 1}, {91, 91}), {}).at(0);
+  ASSERT_EQ(wide.vertex_count, 66976u);
+  EXPECT_EQ(wide.index_size, 4u);
+  EXPECT_EQ(wide.indices.size(), size_t(wide.index_count) * 4);
+  EXPECT_EQ(index_at(wide, wide.index_count - 1), wide.vertex_count - 1);
+}
+
+TEST(ProgramThicklines, EachSlotHasTheEdgesOfItsFaces) {
+  Mesh m = make_cube({1, 1, 1}, glm::ivec3(1));
+  m.face_material[0] = 2;
+  const std::vector<GeoBuffer> out = build_thicklines(m, {});
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(out[0].material, 0u);
+  EXPECT_EQ(out[0].vertex_count, 48u);
+  EXPECT_EQ(out[1].material, 2u);
+  EXPECT_EQ(out[1].vertex_count, 16u);
+  EXPECT_EQ(out[1].index_count, 24u);
+}
+
+TEST(ProgramThicklines, InconsistentMeshThrows) {
+  Mesh bad = make_cube({1, 1, 1}, glm::ivec3(1));
+  bad.face_material.pop_back();
+  EXPECT_THROW(build_thicklines(bad, {}), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace kiln
