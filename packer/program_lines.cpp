@@ -63,8 +63,10 @@ GeoBuffer build_slot(const Mesh& mesh, const Adjacency& adj, uint32_t slot,
     edge_vertices(mesh, adj, edges[k], a, b);
     const glm::vec3& pa = mesh.positions[a];
     const glm::vec3& pb = mesh.positions[b];
-    const LineVertex quad[4] = {line_vertex(pa, pb, -1.0f), line_vertex(pb, pa, -1.0f),
-                                line_vertex(pb, pa, 1.0f), line_vertex(pa, pb, 1.0f)};
+    // side is relative to the direction from position to other_end, so it
+    // flips on B's vertices: A and B side -1 of A -> B, then B and A side +1.
+    const LineVertex quad[4] = {line_vertex(pa, pb, -1.0f), line_vertex(pb, pa, 1.0f),
+                                line_vertex(pb, pa, -1.0f), line_vertex(pa, pb, 1.0f)};
     std::memcpy(at, quad, sizeof(quad));
     at += sizeof(quad);
     if (k == 0) geo.bounds_min = geo.bounds_max = pa;

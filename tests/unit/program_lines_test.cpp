@@ -53,7 +53,8 @@ TEST(ProgramThicklines, CubeGivesTwelveQuadsWhoseOtherEndIsTheOppositeEnd) {
     const glm::vec3 a = read3(g, v, "position"), b = read3(g, v + 1, "position");
     EXPECT_FLOAT_EQ(glm::length(b - a), 1.0f);
     edges.insert({a.x, a.y, a.z, b.x, b.y, b.z});
-    // A side -1, B side -1, B side +1, A side +1.
+    // (A, B, -1), (B, A, +1), (B, A, -1), (A, B, +1): side is relative to
+    // position -> other_end, so both ends of each long side agree.
     EXPECT_EQ(read3(g, v + 2, "position"), b);
     EXPECT_EQ(read3(g, v + 3, "position"), a);
     EXPECT_EQ(read3(g, v, "other_end"), b);
@@ -61,13 +62,36 @@ TEST(ProgramThicklines, CubeGivesTwelveQuadsWhoseOtherEndIsTheOppositeEnd) {
     EXPECT_EQ(read3(g, v + 2, "other_end"), a);
     EXPECT_EQ(read3(g, v + 3, "other_end"), b);
     EXPECT_EQ(read(g, v, "side").x, -1.0f);
-    EXPECT_EQ(read(g, v + 1, "side").x, -1.0f);
-    EXPECT_EQ(read(g, v + 2, "side").x, 1.0f);
+    EXPECT_EQ(read(g, v + 1, "side").x, 1.0f);
+    EXPECT_EQ(read(g, v + 2, "side").x, -1.0f);
     EXPECT_EQ(read(g, v + 3, "side").x, 1.0f);
     const uint32_t expected[6] = {v, v + 1, v + 2, v, v + 2, v + 3};
     for (uint32_t i = 0; i < 6; ++i) EXPECT_EQ(index_at(g, 6 * q + i), expected[i]);
   }
   EXPECT_EQ(edges.size(), 12u);
+}
+
+TEST(ProgramThicklines, WidenedQuadsAreCounterClockwiseUnderOneRuleForEveryVertex) {
+  // A triangle in the XY plane seen from +Z: screen = xy. Every vertex moves
+  // by side * perp(normalize(other_end - position)), perp(d) = (-d.y, d.x).
+  Mesh m;
+  m.positions = {{0, 0, 0}, {4, 1, 0}, {1, 3, 0}};
+  m.add_face({0, 1, 2}, {}, {});
+  const GeoBuffer g = build_thicklines(m, {}).at(0);
+  ASSERT_EQ(g.vertex_count, 12u);
+  std::vector<glm::vec2> screen(g.vertex_count);
+  for (uint32_t v = 0; v < g.vertex_count; ++v) {
+    const glm::vec2 p(read3(g, v, "position")), q(read3(g, v, "other_end"));
+    const glm::vec2 d = glm::normalize(q - p);
+    screen[v] = p + 0.1f * read(g, v, "side").x * glm::vec2(-d.y, d.x);
+  }
+  for (uint32_t t = 0; t < g.index_count / 3; ++t) {
+    const glm::vec2 a = screen[index_at(g, 3 * t)], b = screen[index_at(g, 3 * t + 1)],
+                    c = screen[index_at(g, 3 * t + 2)];
+    const float area2 = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+    // Each triangle is half of a 0.2-wide band along an edge of length >= 3.
+    EXPECT_GT(area2, 0.2f * 3.0f * 0.9f) << "triangle " << t;
+  }
 }
 
 TEST(ProgramThicklines, IndexWidthSwitchesAbove65535Vertices) {
