@@ -1,9 +1,11 @@
 #include "packer/pack_builder.h"
 
+#include <algorithm>
 #include <map>
 
 #include <nlohmann/json.hpp>
 
+#include "formats/pack/pack_chunks.h"
 #include "packer/pack_records.h"
 
 namespace kiln {
@@ -43,6 +45,20 @@ class TextureChunks {
 
 }  // namespace
 
+Codec geo_codec(GeoCompression compression) {
+  switch (compression) {
+    case GeoCompression::none:
+      return Codec::None;
+    case GeoCompression::zstd:
+      return Codec::Zstd;
+    case GeoCompression::meshopt:
+      return Codec::MeshoptVertexIndex;
+    case GeoCompression::meshopt_zstd:
+      return Codec::MeshoptZstd;
+  }
+  return Codec::Zstd;
+}
+
 std::vector<PackChunkInput> assemble_pack(const std::string& project_name,
                                           const std::vector<PackMeshExport>& meshes,
                                           const std::vector<PackTextureExport>& textures) {
@@ -72,13 +88,19 @@ std::vector<PackChunkInput> assemble_pack(const std::string& project_name,
   };
 
   json exports = json::array();
+  bool shared_quads = false;
+  uint32_t quad_vertices = 0;  // of the largest GeoBuffer using the shared quad indices
   for (const PackMeshExport& e : meshes) {
     json geos = json::array();
     for (size_t i = 0; i < e.geobuffers.size(); ++i) {
+      const GeoBuffer& g = e.geobuffers[i];
       std::string name = "geo/" + e.name + "/" + std::to_string(i);
-      chunks.push_back(
-          {name, ChunkKind::GeoBuffer, Codec::Zstd, encode_geobuffer(e.geobuffers[i])});
+      chunks.push_back({name, ChunkKind::GeoBuffer, geo_codec(e.compression), encode_geobuffer(g)});
       geos.push_back(name);
+      if (g.index_source == IndexSource::SharedQuads) {
+        shared_quads = true;
+        quad_vertices = std::max(quad_vertices, g.vertex_count);
+      }
     }
     json slots = json::array();
     for (const Material* m : e.materials) slots.push_back(material_of(m));
@@ -95,6 +117,12 @@ std::vector<PackChunkInput> assemble_pack(const std::string& project_name,
 
   json meta{
       {"kiln_pack", 1}, {"name", project_name}, {"exports", exports}, {"materials", materials}};
+  if (shared_quads) {
+    const char* name = "geo/quads";
+    chunks.push_back({name, ChunkKind::QuadIndices, Codec::Zstd,
+                      encode_quad_index_chunk(quad_vertices / 4, quad_vertices <= 65536 ? 2 : 4)});
+    meta["quad_indices"] = name;
+  }
   std::string text = meta.dump();
   chunks[0] = {"meta", ChunkKind::Meta, Codec::Zstd,
                std::vector<uint8_t>(text.begin(), text.end())};

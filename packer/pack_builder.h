@@ -13,11 +13,19 @@
 
 namespace kiln {
 
+// How an export's GeoBuffer chunks are stored: as they are, zstd, the meshopt
+// vertex/index codecs, or meshopt then zstd (SPEC.md, "Meshopt codecs").
+enum class GeoCompression { none, zstd, meshopt, meshopt_zstd };
+
+// The pack codec of a GeoCompression.
+Codec geo_codec(GeoCompression compression);
+
 struct PackMeshExport {
   std::string name;
   std::string program;
   std::vector<GeoBuffer> geobuffers;
-  std::vector<const Material*> materials;  // per slot
+  std::vector<const Material*> materials;             // per slot
+  GeoCompression compression = GeoCompression::zstd;  // for this export's GeoBuffer chunks
 };
 
 struct PackTextureExport {
@@ -28,7 +36,9 @@ struct PackTextureExport {
 
 // Builds the chunk list of a pack (deterministic: the same exports give the
 // same chunks). Chunk names: "meta", "geo/<export>/<i>", "tex/<hash>-<srgb|linear>" plus
-// storage_suffix.
+// storage_suffix, and "geo/quads" (a QuadIndices chunk, named by the meta's
+// "quad_indices") when a GeoBuffer uses IndexSource::SharedQuads: sized for the
+// largest such GeoBuffer, 2-byte indices when it has at most 65536 vertices.
 std::vector<PackChunkInput> assemble_pack(const std::string& project_name,
                                           const std::vector<PackMeshExport>& meshes,
                                           const std::vector<PackTextureExport>& textures);

@@ -1,8 +1,9 @@
 // The `.kpack` container, version 1: constants shared by writer and reader.
 // The byte layout is specified in formats/pack/SPEC.md.
 //
-// This header, pack_reader.{h,cpp} and pack_chunks.{h,cpp} need only the C++
-// standard library, zstd and xxHash, so a runtime can embed them as they are.
+// This header, pack_reader.{h,cpp}, pack_chunks.{h,cpp} and geobuffer_codec.{h,cpp}
+// need only the C++ standard library, zstd, xxHash and meshoptimizer, so a
+// runtime can embed them as they are.
 #pragma once
 
 #include <cstdint>
@@ -27,14 +28,17 @@ inline constexpr uint32_t kPackTocEntrySize = 128;
 inline constexpr uint64_t kMaxDecodedChunkSize = uint64_t(1) << 32;
 
 enum class ChunkKind : uint32_t {
-  Meta = 1,       // UTF-8 JSON: pack name, exports, materials, chunk roles
-  GeoBuffer = 2,  // one GeoBuffer: binary header, vertex bytes, index bytes
-  Texture = 3,    // one texture: binary header, pixel bytes
+  Meta = 1,         // UTF-8 JSON: pack name, exports, materials, chunk roles
+  GeoBuffer = 2,    // one GeoBuffer: binary header, vertex bytes, index bytes
+  Texture = 3,      // one texture: binary header, pixel bytes
+  QuadIndices = 4,  // the pack's shared quad index buffer (sprites, trees)
 };
 
 enum class Codec : uint32_t {
-  None = 0,  // stored as is
-  Zstd = 1,  // zstd frame
+  None = 0,                // stored as is
+  Zstd = 1,                // zstd frame
+  MeshoptVertexIndex = 2,  // GeoBuffer chunks only: meshopt vertex and index codecs per section
+  MeshoptZstd = 3,         // GeoBuffer chunks only: MeshoptVertexIndex bytes in one zstd frame
 };
 
 // Ids used inside GeoBuffer chunks (SPEC.md, "GeoBuffer chunk").
@@ -45,9 +49,41 @@ enum class AttributeSemantic : uint32_t {
   Uv0 = 4,
   Uv1 = 5,
   Color0 = 6,
+  Center = 7,
+  Corner = 8,
+  Size = 9,
+  OtherEnd = 10,
+  Side = 11,
+  FaceNormal0 = 12,
+  FaceNormal1 = 13,
+  EdgeFlags = 14,
+  VertexNormal = 15,
+  Plane = 16,
+  Edge = 17,
+};
+inline constexpr uint32_t kMaxAttributeSemantic = 17;
+
+// Values equal kiln's VertexFormat (packer/geobuffer.h).
+enum class AttributeFormat : uint32_t {
+  Float32x2 = 1,
+  Float32x3 = 2,
+  Float32x4 = 3,
+  Float32x1 = 4,
+  Float16x2 = 5,
+  Float16x4 = 6,
+  Unorm16x4 = 7,
+  Snorm16x2 = 8,
+  Snorm8x4 = 9,
+  Unorm8x4 = 10,
+  Uint32x1 = 11,
+  Uint32x4 = 12,
 };
 
-enum class AttributeFormat : uint32_t { Float32x2 = 1, Float32x3 = 2, Float32x4 = 3 };
+// GeoBuffer header flags.
+inline constexpr uint32_t kGeoFlagDynamic = 1;
+
+// Where a GeoBuffer's indices come from.
+enum class IndexSourceKind : uint32_t { Own = 0, SharedQuads = 1 };
 
 enum class PrimitiveKind : uint32_t { Triangles = 1, Lines = 2, Points = 3 };
 

@@ -15,6 +15,7 @@
 #define XXH_INLINE_ALL
 #include <xxhash.h>
 
+#include "formats/pack/geobuffer_codec.h"
 #include "formats/pack/pack_bytes.h"
 
 namespace kiln {
@@ -120,7 +121,37 @@ bool ChunkStream::refill() {
     produced_ = stored_.size();
     return true;
   }
+  if (codec_ == Codec::MeshoptVertexIndex || codec_ == Codec::MeshoptZstd) return refill_meshopt();
   return refill_zstd();
+}
+
+bool ChunkStream::refill_meshopt() {
+  // The whole chunk is decoded at once: meshopt sections are not streamable.
+  finished_ = true;
+  try {
+    if (codec_ == Codec::MeshoptZstd) {
+      // Meshopt bytes are at most slightly larger than the chunk they encode
+      // (the writer only keeps them when smaller), so twice the decoded size
+      // bounds what a frame may hold.
+      std::vector<uint8_t> inner = decode_zstd_frame(stored_, 2 * decoded_size_ + 65536);
+      buffer_ = decode_geobuffer_meshopt(inner, decoded_size_);
+    } else {
+      buffer_ = decode_geobuffer_meshopt(stored_, decoded_size_);
+    }
+  } catch (const PackError& e) {
+    fail(e.what());
+    return false;
+  }
+  if (buffer_.size() != decoded_size_) {
+    fail("decodes to " + std::to_string(buffer_.size()) + " bytes, the table of contents says " +
+         std::to_string(decoded_size_));
+    return false;
+  }
+  if (buffer_.empty()) return false;
+  cursor = buffer_.data();
+  end = cursor + buffer_.size();
+  produced_ = buffer_.size();
+  return true;
 }
 
 bool ChunkStream::refill_zstd() {
@@ -297,8 +328,10 @@ void PackReader::validate() {
     const std::string w = "chunk " + std::to_string(i) + " '" + printable(c.name) + "': ";
     uint32_t kind = load_u32(e + 64);
     uint32_t codec = load_u32(e + 68);
-    if (kind < 1 || kind > 3) fail(w + "unknown kind " + std::to_string(kind));
-    if (codec > 1) fail(w + "unknown codec " + std::to_string(codec));
+    if (kind < 1 || kind > 4) fail(w + "unknown kind " + std::to_string(kind));
+    if (codec > 3) fail(w + "unknown codec " + std::to_string(codec));
+    if (codec >= 2 && kind != uint32_t(ChunkKind::GeoBuffer))
+      fail(w + "meshopt codec " + std::to_string(codec) + " on a chunk that is not a GeoBuffer");
     c.kind = ChunkKind(kind);
     c.codec = Codec(codec);
     c.offset = load_u64(e + 72);
@@ -322,7 +355,7 @@ void PackReader::validate() {
     if (c.codec == Codec::None && c.stored_size != c.decoded_size)
       fail(w + "stored size " + std::to_string(c.stored_size) + " differs from decoded size " +
            std::to_string(c.decoded_size) + " of an uncompressed chunk");
-    if (c.codec == Codec::Zstd && c.stored_size == 0) fail(w + "empty zstd chunk");
+    if (c.codec != Codec::None && c.stored_size == 0) fail(w + "empty encoded chunk");
     chunks_.push_back(std::move(c));
   }
   for (size_t i = 0; i < chunks_.size(); ++i) {
@@ -380,7 +413,8 @@ void PackReader::verify(size_t i) const {
 std::span<const uint8_t> PackReader::view(size_t i) const {
   const ChunkInfo& c = chunk(i);
   if (c.codec != Codec::None)
-    throw PackError(where(i) + "view() needs an uncompressed chunk, this one is zstd-compressed");
+    throw PackError(where(i) + "view() needs an uncompressed chunk, this one is encoded (codec " +
+                    std::to_string(uint32_t(c.codec)) + ")");
   return stored(i);
 }
 

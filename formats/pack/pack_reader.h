@@ -35,7 +35,8 @@ struct ChunkInfo {
   uint64_t checksum = 0;      // XXH3-64 of the stored bytes
 };
 
-// A pull stream over one chunk's decoded bytes. The stream owns its buffer:
+// A pull stream over one chunk's decoded bytes (meshopt-coded GeoBuffer chunks
+// are decoded whole on the first refill). The stream owns its buffer:
 // refill() makes the next bytes available in [cursor, end), which stay valid
 // until the next refill(); the consumer advances `cursor` as it reads. Errors
 // are sticky: after one, refill() returns false forever and error() says why,
@@ -66,6 +67,7 @@ class ChunkStream {
   ChunkStream(std::span<const uint8_t> stored, Codec codec, uint64_t decoded_size);
   void fail(std::string why);
   bool refill_zstd();
+  bool refill_meshopt();
 
   std::span<const uint8_t> stored_;
   Codec codec_ = Codec::None;
@@ -75,7 +77,7 @@ class ChunkStream {
   bool frame_done_ = false;
   bool finished_ = false;
   std::string error_;
-  std::vector<uint8_t> buffer_;  // decoded bytes for zstd chunks
+  std::vector<uint8_t> buffer_;  // decoded bytes for zstd chunks, the whole chunk for meshopt ones
   ZSTD_DCtx_s* dctx_ = nullptr;
 };
 

@@ -10,6 +10,7 @@
 #include <xxhash.h>
 
 #include "formats/io/atomic_file.h"
+#include "formats/pack/geobuffer_codec.h"
 #include "formats/pack/pack_bytes.h"
 
 namespace kiln {
@@ -30,10 +31,14 @@ void check_input(size_t i, const PackChunkInput& c, std::set<std::string_view>& 
                     std::to_string(kMaxChunkName - 1) + " allowed");
   if (c.name.find('\0') != std::string::npos) throw PackError(label + ": name contains a NUL");
   if (!names.insert(c.name).second) throw PackError(label + ": duplicate name");
-  if (c.kind != ChunkKind::Meta && c.kind != ChunkKind::GeoBuffer && c.kind != ChunkKind::Texture)
+  if (c.kind != ChunkKind::Meta && c.kind != ChunkKind::GeoBuffer && c.kind != ChunkKind::Texture &&
+      c.kind != ChunkKind::QuadIndices)
     throw PackError(label + ": unknown kind " + std::to_string(uint32_t(c.kind)));
-  if (c.codec != Codec::None && c.codec != Codec::Zstd)
+  if (uint32_t(c.codec) > uint32_t(Codec::MeshoptZstd))
     throw PackError(label + ": unknown codec " + std::to_string(uint32_t(c.codec)));
+  if ((c.codec == Codec::MeshoptVertexIndex || c.codec == Codec::MeshoptZstd) &&
+      c.kind != ChunkKind::GeoBuffer)
+    throw PackError(label + ": meshopt codecs are for GeoBuffer chunks only");
   if (c.data.size() > kMaxDecodedChunkSize)
     throw PackError(label + ": " + std::to_string(c.data.size()) +
                     " bytes, more than the limit of " + std::to_string(kMaxDecodedChunkSize));
@@ -73,16 +78,37 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks) {
   std::vector<Codec> codecs(chunks.size(), Codec::None);
   for (size_t i = 0; i < chunks.size(); ++i) {
     const PackChunkInput& c = chunks[i];
-    if (c.codec != Codec::Zstd || c.data.empty()) continue;
-    std::vector<uint8_t> z = compress(cctx.get(), c.data, chunk_label(i, c.name));
-    // Stored as is unless compression saves at least one byte.
+    if (c.codec == Codec::None || c.data.empty()) continue;
+    const std::string label = chunk_label(i, c.name);
+    std::vector<uint8_t> z;
+    Codec codec = c.codec;
+    if (c.codec == Codec::Zstd) {
+      z = compress(cctx.get(), c.data, label);
+    } else {
+      try {
+        z = encode_geobuffer_meshopt(c.data);
+        // The reader must get the chunk back exactly.
+        if (decode_geobuffer_meshopt(z, c.data.size()) != c.data)
+          throw PackError("meshopt: the encoded chunk does not decode to the same bytes");
+      } catch (const PackError& e) {
+        throw PackError(label + ": " + e.what());
+      }
+      if (c.codec == Codec::MeshoptZstd) {
+        std::vector<uint8_t> zz = compress(cctx.get(), z, label);
+        if (zz.size() < z.size())
+          z = std::move(zz);
+        else
+          codec = Codec::MeshoptVertexIndex;
+      }
+    }
+    // Stored as is unless encoding saves at least one byte.
     if (z.size() < c.data.size()) {
       compressed[i] = std::move(z);
-      codecs[i] = Codec::Zstd;
+      codecs[i] = codec;
     }
   }
   auto stored = [&](size_t i) -> const std::vector<uint8_t>& {
-    return codecs[i] == Codec::Zstd ? compressed[i] : chunks[i].data;
+    return codecs[i] != Codec::None ? compressed[i] : chunks[i].data;
   };
 
   const uint64_t toc_offset = kPackHeaderSize;

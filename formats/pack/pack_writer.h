@@ -17,7 +17,10 @@ inline constexpr int kPackZstdLevel = 19;
 struct PackChunkInput {
   std::string name;  // unique within the pack, 1 to kMaxChunkName - 1 bytes, no NUL
   ChunkKind kind = ChunkKind::Meta;
-  Codec codec = Codec::Zstd;  // how to store it; Zstd falls back to None when not smaller
+  // How to store it; falls back to None when not smaller (MeshoptZstd first to
+  // MeshoptVertexIndex when zstd does not help). Meshopt codecs need a valid
+  // GeoBuffer chunk.
+  Codec codec = Codec::Zstd;
   std::vector<uint8_t> data;  // decoded bytes, at most kMaxDecodedChunkSize
 };
 

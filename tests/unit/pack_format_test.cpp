@@ -490,11 +490,11 @@ TEST(PackRecords, GeoBufferRejectsBadBytes) {
   put_u32(big_count, 48, 0xffffffffu);  // vertex count
   EXPECT_THROW(decode_geobuffer(big_count), PackError);
   Bytes bad_semantic = bytes;
-  put_u32(bad_semantic, 96, 99);
+  put_u32(bad_semantic, 128, 99);
   EXPECT_NE(error_of([&] { decode_geobuffer(bad_semantic); }).find("unknown semantic 99"),
             std::string::npos);
   Bytes outside_stride = bytes;
-  put_u32(outside_stride, 96 + 16 + 8, 16);  // uv0 at 16 + 8 bytes > stride 20
+  put_u32(outside_stride, 128 + 16 + 8, 16);  // uv0 at 16 + 8 bytes > stride 20
   EXPECT_THROW(decode_geobuffer(outside_stride), PackError);
 
   GeoBuffer g = sample_geobuffer();
@@ -507,6 +507,209 @@ TEST(PackRecords, GeoBufferRejectsBadBytes) {
   g.index_count = 5;
   g.indices.resize(10);
   EXPECT_NE(error_of([&] { encode_geobuffer(g); }).find("not a multiple of 3"), std::string::npos);
+}
+
+// Every attribute format (semantics 1..12 in the vertex layout), the other
+// five semantics in two streams, flags, position decode and bounds.
+GeoBuffer every_field_geobuffer() {
+  GeoBuffer g;
+  g.program = "dynamic";
+  g.material = 7;
+  g.dynamic = true;
+  const char* semantics[12] = {"position", "normal",    "tangent", "uv0",
+                               "uv1",      "color0",    "center",  "corner",
+                               "size",     "other_end", "side",    "face_normal0"};
+  uint32_t at = 0;
+  for (uint32_t f = 1; f <= 12; ++f) {
+    g.layout.attributes.push_back({semantics[f - 1], VertexFormat(f), at});
+    at += (vertex_format_size(VertexFormat(f)) + 3) / 4 * 4;
+  }
+  g.layout.stride = at;
+  g.vertex_count = 5;
+  g.vertices = random_bytes(5 * size_t(at), 11);
+  g.position_decode.offset = glm::vec3(-1.5f, 2.0f, 0.25f);
+  g.position_decode.scale = glm::vec3(3.0f, 1.0f, 0.5f);
+  g.index_size = 4;
+  g.index_count = 6;
+  for (uint32_t v : {0u, 1u, 2u, 2u, 3u, 4u})
+    for (int k = 0; k < 4; ++k) g.indices.push_back(uint8_t(v >> (8 * k)));
+  GeoStream planes;
+  planes.name = "planes";
+  planes.layout.attributes = {{"plane", VertexFormat::Float32x4, 0},
+                              {"face_normal1", VertexFormat::Snorm8x4, 16},
+                              {"edge_flags", VertexFormat::Uint32x1, 20}};
+  planes.layout.stride = 24;
+  planes.count = 3;
+  planes.bytes = random_bytes(3 * 24, 12);
+  GeoStream edges;
+  edges.name = "edges";
+  edges.layout.attributes = {{"edge", VertexFormat::Uint32x4, 0},
+                             {"vertex_normal", VertexFormat::Float16x4, 16}};
+  edges.layout.stride = 24;
+  edges.count = 2;
+  edges.bytes = random_bytes(2 * 24, 13);
+  g.streams = {planes, edges};
+  g.bounds_min = glm::vec3(-1.5f, 2.0f, 0.25f);
+  g.bounds_max = glm::vec3(1.5f, 3.0f, 0.75f);
+  return g;
+}
+
+void expect_same_everything(const GeoBuffer& a, const GeoBuffer& b) {
+  expect_same(a, b);
+  EXPECT_EQ(a.dynamic, b.dynamic);
+  EXPECT_EQ(a.index_source, b.index_source);
+  EXPECT_EQ(a.position_decode.offset, b.position_decode.offset);
+  EXPECT_EQ(a.position_decode.scale, b.position_decode.scale);
+  ASSERT_EQ(a.streams.size(), b.streams.size());
+  for (size_t k = 0; k < a.streams.size(); ++k) {
+    EXPECT_EQ(a.streams[k].name, b.streams[k].name);
+    EXPECT_EQ(a.streams[k].count, b.streams[k].count);
+    EXPECT_EQ(a.streams[k].bytes, b.streams[k].bytes);
+    EXPECT_EQ(a.streams[k].layout.stride, b.streams[k].layout.stride);
+    ASSERT_EQ(a.streams[k].layout.attributes.size(), b.streams[k].layout.attributes.size());
+    for (size_t i = 0; i < a.streams[k].layout.attributes.size(); ++i) {
+      EXPECT_EQ(a.streams[k].layout.attributes[i].semantic,
+                b.streams[k].layout.attributes[i].semantic);
+      EXPECT_EQ(a.streams[k].layout.attributes[i].format, b.streams[k].layout.attributes[i].format);
+      EXPECT_EQ(a.streams[k].layout.attributes[i].offset, b.streams[k].layout.attributes[i].offset);
+    }
+  }
+}
+
+// A quad GeoBuffer drawing through the pack's shared quad indices.
+GeoBuffer shared_quad_geobuffer(uint32_t quads) {
+  GeoBuffer g;
+  g.program = "sprites";
+  g.layout.attributes = {{"center", VertexFormat::Float32x3, 0},
+                         {"corner", VertexFormat::Float32x2, 12},
+                         {"size", VertexFormat::Float32x1, 20}};
+  g.layout.stride = 24;
+  g.vertex_count = 4 * quads;
+  g.vertices = random_bytes(size_t(g.vertex_count) * 24, 21);
+  g.index_source = IndexSource::SharedQuads;
+  g.index_count = 6 * quads;
+  return g;
+}
+
+TEST(PackRecords, EveryFormatSemanticStreamAndIndexSourceRoundTrips) {
+  GeoBuffer g = every_field_geobuffer();
+  expect_same_everything(decode_geobuffer(encode_geobuffer(g)), g);
+  for (Primitive p : {Primitive::Lines, Primitive::Points}) {
+    GeoBuffer q = g;
+    q.primitive = p;
+    expect_same_everything(decode_geobuffer(encode_geobuffer(q)), q);
+  }
+  GeoBuffer quads = shared_quad_geobuffer(3);
+  GeoBuffer back = decode_geobuffer(encode_geobuffer(quads));
+  expect_same_everything(back, quads);
+  EXPECT_TRUE(back.indices.empty());
+  // Every semantic name maps to its id and back.
+  for (uint32_t id = 1; id <= kMaxAttributeSemantic; ++id)
+    EXPECT_EQ(semantic_from_name(semantic_name(AttributeSemantic(id))), AttributeSemantic(id));
+  EXPECT_EQ(semantic_name(AttributeSemantic(kMaxAttributeSemantic + 1)), nullptr);
+}
+
+TEST(PackRecords, GeoBufferSectionsAndStreamsAre64ByteAligned) {
+  Bytes bytes = encode_geobuffer(every_field_geobuffer());
+  Bytes pack = build_pack({{"geo/x/0", ChunkKind::GeoBuffer, Codec::None, bytes}});
+  PackReader r{std::span<const uint8_t>(pack)};
+  GeoBufferChunk c = parse_geobuffer_chunk(r.view(0));
+  EXPECT_EQ((c.vertices.data() - pack.data()) % 64, 0);
+  EXPECT_EQ((c.indices.data() - pack.data()) % 64, 0);
+  ASSERT_EQ(c.streams.size(), 2u);
+  for (const GeoStreamDesc& st : c.streams) EXPECT_EQ((st.bytes.data() - pack.data()) % 64, 0);
+  EXPECT_EQ(c.flags, kGeoFlagDynamic);
+  EXPECT_EQ(c.position_scale[0], 3.0f);
+  EXPECT_EQ(c.streams[1].name, "edges");
+  EXPECT_EQ(c.streams[1].bytes.data() + c.streams[1].bytes.size(), r.view(0).data() + bytes.size());
+}
+
+// Offsets in the encoding of every_field_geobuffer: header 128, 12 vertex attributes.
+constexpr size_t kFirstAttribute = 128;
+constexpr size_t kFirstStream = 128 + 12 * 16;
+
+TEST(PackRecords, GeoBufferRejectsEachCorruptionOfTheNewFields) {
+  const Bytes bytes = encode_geobuffer(every_field_geobuffer());
+  auto rejected = [&](std::function<void(Bytes&)> edit, const std::string& why) {
+    Bytes b = bytes;
+    edit(b);
+    std::string e = error_of([&] { decode_geobuffer(b); });
+    EXPECT_NE(e.find(why), std::string::npos) << "wanted '" << why << "', got '" << e << "'";
+  };
+  rejected([](Bytes& b) { put_u32(b, kFirstAttribute + 4, 13); }, "unknown format 13");
+  rejected([](Bytes& b) { put_u32(b, kFirstAttribute + 4, 0); }, "unknown format 0");
+  rejected([](Bytes& b) { put_u32(b, kFirstAttribute, 18); }, "unknown semantic 18");
+  rejected([](Bytes& b) { put_u32(b, kFirstStream + 48, 0); }, "unknown semantic 0");
+  // Attribute 11 (uint32x4, 16 bytes) moved to the last 4 bytes of the stride.
+  rejected([](Bytes& b) { put_u32(b, kFirstAttribute + 11 * 16 + 8, 80); }, "outside the");
+  // Attribute 1 (float32x3) at an offset that is not a multiple of 4; attribute 4 (half) odd.
+  rejected([](Bytes& b) { put_u32(b, kFirstAttribute + 16 + 8, 14); }, "component size");
+  rejected([](Bytes& b) { put_u32(b, kFirstAttribute + 4 * 16 + 8, 5); }, "component size");
+  rejected([](Bytes& b) { put_u32(b, kFirstAttribute + 16, 1); }, "appears twice");
+  rejected([](Bytes& b) { put_u32(b, kFirstStream + 48 + 16, 16); }, "appears twice");
+  rejected([](Bytes& b) { put_u32(b, kFirstStream + 40, 10); }, "need exactly");  // stream count
+  rejected([](Bytes& b) { put_u32(b, kFirstStream + 36, 26); }, "stride 26");
+  rejected([](Bytes& b) { b[kFirstStream] = 0; }, "stream 0: name padding is not zero");
+  rejected([](Bytes& b) { put_u32(b, 116, 9); }, "stream count must be at most 8");
+  rejected([](Bytes& b) { put_u32(b, 116, 3); }, "stream 2");
+  rejected([](Bytes& b) { put_u32(b, 60, 2); }, "unknown flags 2");
+  rejected([](Bytes& b) { put_u32(b, 112, 2); }, "unknown index source 2");
+  rejected([](Bytes& b) { put_u32(b, 100, 0x7f800000u); }, "not finite");
+  rejected([](Bytes& b) { b[b.size() - 24 * 2 - 1] = 1; }, "padding byte");
+  // The last index of the index section names vertex 5 of 5.
+  GeoBufferChunk c = parse_geobuffer_chunk(bytes);
+  const size_t last_index = size_t(c.indices.data() - bytes.data()) + 20;
+  rejected([&](Bytes& b) { put_u32(b, last_index, 5); }, "not below the vertex count 5");
+
+  // Shared quads: own index bytes, vertex counts that are not quads, wrong index counts.
+  GeoBuffer q = shared_quad_geobuffer(2);
+  const Bytes quads = encode_geobuffer(q);
+  Bytes b = quads;
+  put_u32(b, 112, 0);  // now claims 12 own indices the chunk does not hold
+  EXPECT_THROW(decode_geobuffer(b), PackError);
+  b = quads;
+  put_u32(b, 56, 6);
+  EXPECT_NE(error_of([&] { decode_geobuffer(b); }).find("is not 6 * 2 quads"), std::string::npos);
+  b = quads;
+  put_u32(b, 48, 7);
+  EXPECT_NE(error_of([&] { decode_geobuffer(b); }).find("multiple of 4"), std::string::npos);
+  GeoBuffer bad = q;
+  bad.indices = {0, 0, 1, 0, 2, 0};
+  EXPECT_THROW(encode_geobuffer(bad), PackError);
+  bad = q;
+  bad.primitive = Primitive::Lines;
+  EXPECT_NE(error_of([&] { encode_geobuffer(bad); }).find("need triangles"), std::string::npos);
+
+  // The encoder refuses what the parser would reject.
+  GeoBuffer g = every_field_geobuffer();
+  g.streams[0].bytes.pop_back();
+  EXPECT_NE(error_of([&] { encode_geobuffer(g); }).find("stream 0 'planes'"), std::string::npos);
+  g = every_field_geobuffer();
+  g.streams[1].name = "planes";
+  EXPECT_NE(error_of([&] { encode_geobuffer(g); }).find("appears twice"), std::string::npos);
+  g = every_field_geobuffer();
+  g.streams[1].layout.attributes[0].semantic = "elbow";
+  EXPECT_NE(error_of([&] { encode_geobuffer(g); }).find("unknown semantic 'elbow'"),
+            std::string::npos);
+}
+
+TEST(PackRecords, QuadIndexChunkFollowsThePattern) {
+  Bytes small = encode_quad_index_chunk(3, 2);
+  QuadIndexChunk q = parse_quad_index_chunk(small);
+  EXPECT_EQ(q.quad_count, 3u);
+  ASSERT_EQ(q.indices.size(), 36u);
+  const uint16_t want[6] = {8, 9, 10, 8, 10, 11};  // quad 2
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(q.indices[24 + 2 * i], want[i]);
+  EXPECT_NO_THROW(encode_quad_index_chunk(16384, 2));  // 65536 vertices fit 16 bits
+  EXPECT_THROW(encode_quad_index_chunk(16385, 2), PackError);
+  EXPECT_EQ(parse_quad_index_chunk(encode_quad_index_chunk(16385, 4)).index_size, 4u);
+  Bytes bad = small;
+  bad[16 + 2] = 3;
+  EXPECT_NE(error_of([&] { parse_quad_index_chunk(bad); }).find("quad pattern"), std::string::npos);
+  bad = small;
+  put_u32(bad, 8, 17);
+  EXPECT_THROW(parse_quad_index_chunk(bad), PackError);
+  EXPECT_THROW(parse_quad_index_chunk(std::span<const uint8_t>(small.data(), 20)), PackError);
 }
 
 TEST(PackRecords, TextureRoundTrip) {

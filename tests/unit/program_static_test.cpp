@@ -1,5 +1,6 @@
-// The `static` GeoBuffer program: deduplication, slots, index width, index
-// range, geometry preservation, flat normals, determinism.
+// The `static` and `dynamic` GeoBuffer programs: deduplication (on quantised
+// bytes), slots, index width, index range, geometry preservation, flat
+// normals, storage options, the dynamic position stream, determinism.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 
 #include "packer/pack_records.h"
 #include "packer/program_static.h"
+#include "packer/vertex_layout.h"
 
 namespace kiln {
 namespace {
@@ -249,6 +251,143 @@ TEST(ProgramStatic, NonConvexFaceIsCoveredExactlyOnce) {
     area += signed_area;
   }
   EXPECT_NEAR(area, 3.0, 1e-6);
+}
+
+// Triangles of a GeoBuffer with positions decoded through its layout.
+std::vector<Tri> decoded_triangles(const GeoBuffer& g) {
+  std::vector<Tri> out;
+  auto pos = [&](size_t i) {
+    return glm::vec3(read_attribute(g.layout,
+                                    g.vertices.data() + size_t(index_at(g, i)) * g.layout.stride,
+                                    "position", g.position_decode));
+  };
+  for (size_t i = 0; i + 2 < g.index_count; i += 3)
+    out.push_back(canonical_tri(pos(i), pos(i + 1), pos(i + 2)));
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(ProgramStatic, IndexWidthSwitchesAt65536Vertices) {
+  const GeoBuffer below = build_static(grid(254, 256))[0];  // 255 * 257 = 65535 vertices
+  EXPECT_EQ(below.vertex_count, 65535u);
+  EXPECT_EQ(below.index_size, 2u);
+  const GeoBuffer at = build_static(grid(255, 255))[0];  // 256 * 256 = 65536 vertices
+  EXPECT_EQ(at.vertex_count, 65536u);
+  EXPECT_EQ(at.index_size, 4u);
+  expect_indices_in_range(at);
+}
+
+TEST(ProgramStatic, QuantisedStorageKeepsGeometryAndBoundsAreDecoded) {
+  Mesh m = cube({0, 0, 1, 1, 0, 1});
+  m.corner_color.assign(m.corner_count(), glm::vec4(0.25f, 0.5f, 0.75f, 1.0f));
+  ProgramOptions o;
+  o.attributes = {"position", "normal", "tangent", "uv0", "color0"};
+  o.position = PositionStorage::unorm16;
+  o.normal = NormalStorage::oct16;
+  o.uv = UvStorage::float16;
+  o.color = ColorStorage::unorm8;
+  const std::vector<GeoBuffer> out = build_static(m, o);
+  ASSERT_EQ(out.size(), 2u);
+  for (const GeoBuffer& g : out) {
+    EXPECT_EQ(g.layout.stride, 24u);
+    EXPECT_EQ(g.layout.find("position")->format, VertexFormat::Unorm16x4);
+    EXPECT_EQ(g.position_decode.offset, glm::vec3(-1.0f));
+    EXPECT_EQ(g.position_decode.scale, glm::vec3(2.0f));
+    EXPECT_EQ(g.bounds_min, glm::vec3(-1.0f));
+    EXPECT_EQ(g.bounds_max, glm::vec3(1.0f));
+    EXPECT_EQ(decoded_triangles(g), source_triangles(m, g.material));
+    const uint8_t* v = g.vertices.data();
+    const glm::vec4 c = read_attribute(g.layout, v, "color0", g.position_decode);
+    EXPECT_EQ(glm::round(c * 255.0f), glm::vec4(64, 128, 191, 255));
+    // Missing tangents are zero with w = +1.
+    EXPECT_EQ(read_attribute(g.layout, v, "tangent", g.position_decode), glm::vec4(0, 0, 0, 1));
+    GeoBuffer back = decode_geobuffer(encode_geobuffer(g));
+    EXPECT_EQ(back.position_decode.scale, g.position_decode.scale);
+    EXPECT_EQ(back.vertices, g.vertices);
+  }
+}
+
+TEST(ProgramStatic, CornersThatQuantiseEqualMerge) {
+  // A quad as two triangles whose shared corners' normals differ by less than
+  // a snorm8 step: 6 vertices as float32, 4 once quantised.
+  Mesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  const glm::vec3 up(0, 0, 1), tilted = glm::normalize(glm::vec3(0, 1e-4f, 1));
+  m.add_face({0, 1, 2}, {up, up, up}, {});
+  m.add_face({0, 2, 3}, {tilted, tilted, tilted}, {});
+  ProgramOptions o;
+  o.attributes = {"position", "normal"};
+  EXPECT_EQ(build_static(m, o)[0].vertex_count, 6u);
+  o.normal = NormalStorage::snorm8;
+  EXPECT_EQ(build_static(m, o)[0].vertex_count, 4u);
+  o.normal = NormalStorage::oct16;
+  EXPECT_EQ(build_static(m, o)[0].vertex_count, 6u);  // 1e-4 is a few oct16 steps
+}
+
+TEST(ProgramStatic, BadAttributeListsAreReported) {
+  ProgramOptions o;
+  o.attributes = {"normal", "uv0"};
+  EXPECT_NE(std::string([&] {
+              try {
+                build_static(cube(), o);
+              } catch (const std::runtime_error& e) {
+                return std::string(e.what());
+              }
+              return std::string();
+            }())
+                .find("must include position"),
+            std::string::npos);
+  o.attributes = {"position", "uv7"};
+  EXPECT_THROW(build_static(cube(), o), std::runtime_error);
+  EXPECT_THROW(build_dynamic(cube(), o), std::runtime_error);
+}
+
+TEST(ProgramDynamic, PositionsHaveTheirOwnStreamAndTheSameTrianglesAsStatic) {
+  Mesh m = cube({0, 1, 0, 1, 0, 1});
+  ProgramOptions o;
+  o.attributes = {"position", "normal", "uv0"};
+  const std::vector<GeoBuffer> stat = build_static(m, o);
+  const std::vector<GeoBuffer> dyn = build_dynamic(m, o);
+  ASSERT_EQ(dyn.size(), stat.size());
+  for (size_t i = 0; i < dyn.size(); ++i) {
+    const GeoBuffer& d = dyn[i];
+    const GeoBuffer& s = stat[i];
+    EXPECT_EQ(d.program, "dynamic");
+    EXPECT_TRUE(d.dynamic);
+    EXPECT_FALSE(s.dynamic);
+    EXPECT_EQ(d.material, s.material);
+    ASSERT_EQ(d.layout.attributes.size(), 1u);
+    EXPECT_EQ(d.layout.attributes[0].semantic, "position");
+    EXPECT_EQ(d.layout.stride, 12u);
+    ASSERT_EQ(d.streams.size(), 1u);
+    const GeoStream& a = d.streams[0];
+    EXPECT_EQ(a.name, "attributes");
+    EXPECT_EQ(a.count, d.vertex_count);
+    EXPECT_EQ(a.layout.find("normal")->offset, 0u);
+    EXPECT_EQ(a.layout.find("uv0")->offset, 12u);
+    EXPECT_EQ(a.layout.find("position"), nullptr);
+    EXPECT_EQ(a.bytes.size(), size_t(a.count) * a.layout.stride);
+    EXPECT_EQ(d.vertex_count, s.vertex_count);
+    EXPECT_EQ(d.index_count, s.index_count);
+    expect_indices_in_range(d);
+    EXPECT_EQ(buffer_triangles(d), buffer_triangles(s));
+    EXPECT_EQ(buffer_triangles(d), source_triangles(m, d.material));
+    // Same vertices in the same fetch order: each dynamic vertex is the static
+    // one split in two.
+    for (uint32_t v = 0; v < d.vertex_count; ++v) {
+      EXPECT_EQ(attribute3(d, v, "position"), attribute3(s, v, "position"));
+      float n[3];
+      std::memcpy(n, a.bytes.data() + size_t(v) * a.layout.stride, 12);
+      EXPECT_EQ(glm::vec3(n[0], n[1], n[2]), attribute3(s, v, "normal"));
+    }
+    EXPECT_EQ(d.indices, s.indices);
+    GeoBuffer back = decode_geobuffer(encode_geobuffer(d));
+    EXPECT_TRUE(back.dynamic);
+    EXPECT_EQ(back.streams[0].bytes, a.bytes);
+  }
+  o.attributes = {"position"};
+  EXPECT_TRUE(build_dynamic(m, o)[0].streams.empty());
+  EXPECT_EQ(encode_geobuffer(build_dynamic(m, o)[0]), encode_geobuffer(build_dynamic(m, o)[0]));
 }
 
 }  // namespace
