@@ -132,6 +132,23 @@ std::vector<uint8_t> decode_geobuffer_meshopt(std::span<const uint8_t> stored,
     fail("section sizes add up to " + str(sum) + " bytes, the chunk holds " +
          str(stored.size() - table_end) + " after the section table");
 
+  // Before allocating: each codec has a least number of encoded bytes per
+  // decoded byte (vertex codec: a 2-bit header per 16 bytes of one byte
+  // channel; index buffer codec: a code byte per triangle; index sequence: a
+  // byte per index), so a small payload cannot claim a huge section. The
+  // bounds are doubled for margin.
+  for (size_t k = 0; k < n; ++k) {
+    const uint8_t* entry = stored.data() + l.descriptor_end + 8 * k;
+    const uint64_t size = load_u32(entry + 4);
+    const uint32_t method = load_u32(entry);
+    const uint64_t ratio = method == kVertexCodec   ? 128
+                           : method == kIndexBuffer ? 6 * uint64_t(g.index_size)
+                                                    : 2 * uint64_t(g.index_size);
+    if (l.sections[k].size > ratio * size)
+      fail(section_name(g, k) + ": " + str(size) + " encoded bytes cannot hold " +
+           str(l.sections[k].size) + " bytes");
+  }
+
   std::vector<uint8_t> out(size_t(decoded_size), 0);
   std::memcpy(out.data(), stored.data(), size_t(l.descriptor_end));
   const uint8_t* at = stored.data() + table_end;

@@ -225,6 +225,13 @@ TEST(GeoBufferCodec, RejectsCorruptedMeshoptPayloads) {
   rejected([&](Bytes& b) { put_u32(b, table + 4, vsize + 1); }, "add up to");
   rejected([&](Bytes& b) { put_u32(b, 48, 1u << 30); }, "implies");  // vertex count
   rejected([&](Bytes& b) { put_u32(b, 128, 99); }, "unknown semantic 99");
+  // A tiny vertex payload claiming the whole section is refused before allocating.
+  rejected(
+      [&](Bytes& b) {
+        put_u32(b, table + 4, 1);
+        b.resize(data + 1 + (b.size() - data - vsize));
+      },
+      "cannot hold");
 
   // Random damage anywhere: an error or bytes of the right size, never more.
   std::mt19937 rng(5);
