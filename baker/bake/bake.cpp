@@ -7,6 +7,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "baker/bake/export_options.h"
 #include "baker/bake/preview.h"
 #include "baker/graph/evaluator.h"
 #include "formats/gltf/glb_writer.h"
@@ -15,6 +16,7 @@
 #include "formats/pack/pack_writer.h"
 #include "packer/pack_builder.h"
 #include "packer/program_static.h"
+#include "packer/programs.h"
 
 namespace kiln {
 
@@ -47,6 +49,11 @@ bool check_project(const fs::path& path, Diagnostics& diags, Graph* graph) {
   if (diags.has_errors()) return false;
   Graph g = build_graph(project, Registry::global(), diags);
   if (diags.has_errors()) return false;
+  for (const ResolvedExport& x : g.exports) {
+    ExportOptions unused;
+    if (!x.decl.mesh.empty()) read_export_options(x.decl, *project.docs[x.decl.doc], diags, unused);
+  }
+  if (diags.has_errors()) return false;
   if (graph) *graph = std::move(g);
   return true;
 }
@@ -59,6 +66,13 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
   report.project = project.name;
   if (diags.has_errors()) return report;
   Graph graph = build_graph(project, Registry::global(), diags);
+  if (diags.has_errors()) return report;
+  // Export settings are checked before anything runs.
+  std::vector<ExportOptions> export_options(graph.exports.size());
+  for (size_t i = 0; i < graph.exports.size(); ++i) {
+    const ExportDecl& x = graph.exports[i].decl;
+    if (!x.mesh.empty()) read_export_options(x, *project.docs[x.doc], diags, export_options[i]);
+  }
   if (diags.has_errors()) return report;
 
   // Roots: every export's mesh or texture and every material it names.
@@ -121,12 +135,18 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
           out.is_mesh = true;
           const Mesh& mesh = *std::get<std::shared_ptr<Mesh>>(value_of(x.node));
           out.mesh.name = x.decl.name;
+          const ExportOptions& options = export_options[i];
           out.mesh.program = x.decl.program;
-          out.mesh.geobuffers = build_static(mesh);
+          out.mesh.compression = options.compression;
+          out.mesh.geobuffers = build_program(mesh, options.program);
           for (size_t m : x.materials)
             out.mesh.materials.push_back(std::get<std::shared_ptr<Material>>(value_of(m)).get());
-          out.file_bytes =
-              build_glb(preview_scene(x.decl.name, out.mesh.geobuffers, out.mesh.materials));
+          // The preview shows the mesh's surface in float32 whatever the
+          // program and storage, as the pack's default static GeoBuffers.
+          const bool float_static = x.decl.program == "static" && x.decl.vertex.is_null();
+          out.file_bytes = build_glb(
+              preview_scene(x.decl.name, float_static ? out.mesh.geobuffers : build_static(mesh),
+                            out.mesh.materials));
         } else {
           const Texture& tex = *std::get<std::shared_ptr<Texture>>(value_of(x.node));
           out.texture = {x.decl.name, &tex, graph.nodes[x.node].hash};
@@ -149,7 +169,8 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
       uint32_t slots = 0;
       for (const GeoBuffer& gb : outputs[i].mesh.geobuffers)
         slots = std::max(slots, gb.material + 1);
-      if (slots > x.materials.size())
+      // Shadow volumes are not shaded: no material is needed.
+      if (slots > x.materials.size() && x.decl.program != "shadow")
         diags.warning(
             doc, x.decl.pointer, "",
             fmt::format("export '{}': the mesh uses {} material slot{} but the export names "

@@ -5,6 +5,8 @@
 
 #include <fmt/format.h>
 
+#include <meshoptimizer.h>
+
 #include "formats/gltf/glb_summary.h"
 #include "formats/io/atomic_file.h"
 #include "formats/pack/pack_chunks.h"
@@ -24,12 +26,88 @@ const char* kind_name(ChunkKind k) {
       return "geobuffer";
     case ChunkKind::Texture:
       return "texture";
+    case ChunkKind::QuadIndices:
+      return "quads";
   }
   return "?";
 }
 
 const char* codec_name(Codec c) {
-  return c == Codec::Zstd ? "zstd" : "none";
+  switch (c) {
+    case Codec::None:
+      return "none";
+    case Codec::Zstd:
+      return "zstd";
+    case Codec::MeshoptVertexIndex:
+      return "meshopt";
+    case Codec::MeshoptZstd:
+      return "meshopt_zstd";
+  }
+  return "?";
+}
+
+const char* format_name(AttributeFormat f) {
+  switch (f) {
+    case AttributeFormat::Float32x2:
+      return "float32x2";
+    case AttributeFormat::Float32x3:
+      return "float32x3";
+    case AttributeFormat::Float32x4:
+      return "float32x4";
+    case AttributeFormat::Float32x1:
+      return "float32";
+    case AttributeFormat::Float16x2:
+      return "float16x2";
+    case AttributeFormat::Float16x4:
+      return "float16x4";
+    case AttributeFormat::Unorm16x4:
+      return "unorm16x4";
+    case AttributeFormat::Snorm16x2:
+      return "snorm16x2";
+    case AttributeFormat::Snorm8x4:
+      return "snorm8x4";
+    case AttributeFormat::Unorm8x4:
+      return "unorm8x4";
+    case AttributeFormat::Uint32x1:
+      return "uint32";
+    case AttributeFormat::Uint32x4:
+      return "uint32x4";
+  }
+  return "?";
+}
+
+const char* primitive_name(PrimitiveKind p) {
+  switch (p) {
+    case PrimitiveKind::Triangles:
+      return "triangles";
+    case PrimitiveKind::Lines:
+      return "lines";
+    case PrimitiveKind::Points:
+      return "points";
+  }
+  return "?";
+}
+
+json layout_json(const std::vector<GeoAttributeDesc>& attributes) {
+  json layout = json::array();
+  for (const GeoAttributeDesc& a : attributes)
+    layout.push_back({{"semantic", semantic_name(a.semantic)},
+                      {"format", format_name(a.format)},
+                      {"offset", a.offset}});
+  return layout;
+}
+
+// Average cache miss ratio of a triangle list (transformed vertices per
+// triangle with a 16-entry FIFO cache, meshoptimizer's measure): 0.5 is ideal
+// for big grids, 3 is no reuse at all.
+double acmr(const GeoBufferChunk& g) {
+  std::vector<unsigned int> idx(g.index_count);
+  for (uint32_t i = 0; i < g.index_count; ++i) {
+    uint32_t v = 0;
+    std::memcpy(&v, g.indices.data() + size_t(i) * g.index_size, g.index_size);
+    idx[i] = v;
+  }
+  return meshopt_analyzeVertexCache(idx.data(), idx.size(), g.vertex_count, 16, 0, 0).acmr;
 }
 
 const char* pixel_format_name(PixelFormat f) {
@@ -61,7 +139,7 @@ const char* pixel_format_name(PixelFormat f) {
 json inspect_pack(const std::filesystem::path& path) {
   PackReader reader = PackReader::open(path);
   json chunks = json::array(), geobuffers = json::array(), textures = json::array();
-  json meta;
+  json meta, quads;
   for (size_t i = 0; i < reader.chunk_count(); ++i) {
     const ChunkInfo& c = reader.chunk(i);
     std::vector<uint8_t> bytes = reader.decode(i);  // verifies the checksum
@@ -77,17 +155,41 @@ json inspect_pack(const std::filesystem::path& path) {
         meta = json::parse(bytes.begin(), bytes.end());
       } else if (c.kind == ChunkKind::GeoBuffer) {
         GeoBufferChunk g = parse_geobuffer_chunk(bytes);
-        json layout = json::array();
-        for (const GeoAttributeDesc& a : g.attributes) layout.push_back(semantic_name(a.semantic));
-        geobuffers.push_back({{"chunk", c.name},
-                              {"program", g.program},
-                              {"material", g.material},
-                              {"vertices", g.vertex_count},
-                              {"indices", g.index_count},
-                              {"index_size", g.index_size},
-                              {"stride", g.stride},
-                              {"layout", layout},
-                              {"bytes", g.vertices.size() + g.indices.size()}});
+        json streams = json::array();
+        size_t data_bytes = g.vertices.size() + g.indices.size();
+        for (const GeoStreamDesc& st : g.streams) {
+          streams.push_back({{"name", st.name},
+                             {"count", st.count},
+                             {"stride", st.stride},
+                             {"layout", layout_json(st.attributes)}});
+          data_bytes += st.bytes.size();
+        }
+        const bool own = g.index_source == IndexSourceKind::Own;
+        json gj{{"chunk", c.name},
+                {"program", g.program},
+                {"material", g.material},
+                {"primitive", primitive_name(g.primitive)},
+                {"dynamic", (g.flags & kGeoFlagDynamic) != 0},
+                {"vertices", g.vertex_count},
+                {"indices", g.index_count},
+                {"index_source", own ? "own" : "shared_quads"},
+                {"index_size", own ? g.index_size : 0},
+                {"stride", g.stride},
+                {"layout", layout_json(g.attributes)},
+                {"streams", streams},
+                {"bytes", data_bytes},
+                {"acmr", nullptr}};
+        if (own && g.primitive == PrimitiveKind::Triangles && g.index_count > 0)
+          gj["acmr"] = acmr(g);
+        for (const GeoAttributeDesc& a : g.attributes)
+          if (a.semantic == AttributeSemantic::Position && a.format == AttributeFormat::Unorm16x4)
+            gj["position_decode"] = {
+                {"offset", {g.position_offset[0], g.position_offset[1], g.position_offset[2]}},
+                {"scale", {g.position_scale[0], g.position_scale[1], g.position_scale[2]}}};
+        geobuffers.push_back(gj);
+      } else if (c.kind == ChunkKind::QuadIndices) {
+        QuadIndexChunk q = parse_quad_index_chunk(bytes);
+        quads = {{"chunk", c.name}, {"quads", q.quad_count}, {"index_size", q.index_size}};
       } else if (c.kind == ChunkKind::Texture) {
         TextureChunk t = parse_texture_chunk(bytes);
         textures.push_back({{"chunk", c.name},
@@ -109,6 +211,7 @@ json inspect_pack(const std::filesystem::path& path) {
           {"name", meta.value("name", "")},
           {"chunks", chunks},
           {"geobuffers", geobuffers},
+          {"shared_quads", quads},
           {"textures", textures},
           {"materials", meta.value("materials", json::array())},
           {"exports", meta.value("exports", json::array())}};
@@ -121,7 +224,7 @@ void print_pack_text(const json& s) {
              s["file"].get<std::string>(), s["name"].get<std::string>(), s["bytes"].get<uint64_t>(),
              s["chunks"].size());
   for (const json& c : s["chunks"])
-    fmt::print("  chunk {:>3} {:<10} {:<4} {:>10} -> {:>10} bytes  {}\n", c["index"].get<int>(),
+    fmt::print("  chunk {:>3} {:<10} {:<12} {:>10} -> {:>10} bytes  {}\n", c["index"].get<int>(),
                c["kind"].get<std::string>(), c["codec"].get<std::string>(),
                c["stored_bytes"].get<uint64_t>(), c["decoded_bytes"].get<uint64_t>(),
                c["name"].get<std::string>());
@@ -129,13 +232,23 @@ void print_pack_text(const json& s) {
     std::string layout;
     for (const json& a : g["layout"]) {
       if (!layout.empty()) layout += '+';
-      layout += a.get<std::string>();
+      layout += a["semantic"].get<std::string>() + ":" + a["format"].get<std::string>();
     }
+    std::string index = g["index_source"] == "own"
+                            ? fmt::format("{} indices ({}-byte)", g["indices"].get<uint64_t>(),
+                                          g["index_size"].get<int>())
+                            : fmt::format("{} shared quad indices", g["indices"].get<uint64_t>());
+    std::string extra;
+    if (!g["acmr"].is_null()) extra += fmt::format(", ACMR {:.3f}", g["acmr"].get<double>());
+    if (g["dynamic"].get<bool>()) extra += ", dynamic";
+    for (const json& st : g["streams"])
+      extra += fmt::format(", stream {} ({} x {} bytes)", st["name"].get<std::string>(),
+                           st["count"].get<uint64_t>(), st["stride"].get<int>());
     fmt::print(
-        "  geobuffer {}: {} program, material slot {}, {} vertices, {} indices ({}-byte), {}\n",
+        "  geobuffer {}: {} program, material slot {}, {}, {} vertices, {}, {} bytes, {}{}\n",
         g["chunk"].get<std::string>(), g["program"].get<std::string>(), g["material"].get<int>(),
-        g["vertices"].get<uint64_t>(), g["indices"].get<uint64_t>(), g["index_size"].get<int>(),
-        layout);
+        g["primitive"].get<std::string>(), g["vertices"].get<uint64_t>(), index,
+        g["bytes"].get<uint64_t>(), layout, extra);
   }
   for (const json& t : s["textures"])
     fmt::print("  texture {}: {}x{} {}, {} level(s)\n", t["chunk"].get<std::string>(),

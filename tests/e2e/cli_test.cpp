@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -367,6 +368,113 @@ TEST(Cli, InspectOfADamagedPackNamesTheChunk) {
   RunResult t = kiln({"inspect", (out.path() / "short.kpack").string()});
   EXPECT_EQ(t.code, 1);
   EXPECT_NE(t.err.find("short.kpack"), std::string::npos) << t.err;
+}
+
+const fs::path kPrograms = fs::path(KILN_SOURCE_DIR) / "assets/programs/programs.kiln.json";
+
+// The GeoBuffers of `program` in an inspect --json summary.
+std::vector<json> geobuffers_of(const json& summary, const std::string& program) {
+  std::vector<json> out;
+  for (const json& g : summary["geobuffers"])
+    if (g["program"] == program) out.push_back(g);
+  return out;
+}
+
+std::string formats_of(const json& layout) {
+  std::string s;
+  for (const json& a : layout)
+    s += a["semantic"].get<std::string>() + ":" + a["format"].get<std::string>() + " ";
+  return s;
+}
+
+TEST(Cli, ProgramsSamplePacksEveryProgramWithItsLayoutAndCodec) {
+  kiln::test::TempDir out;
+  RunResult b = kiln({"bake", kPrograms.string(), "-o", out.path().string()});
+  ASSERT_EQ(b.code, 0) << b.err;
+  RunResult r = kiln({"inspect", (out.path() / "programs.kpack").string(), "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json s = json::parse(r.out);
+  for (const char* p :
+       {"static", "dynamic", "sprites", "trees", "thicklines", "outlines", "finns", "shadow"})
+    EXPECT_FALSE(geobuffers_of(s, p).empty()) << p << " missing from the pack";
+
+  const json rock = geobuffers_of(s, "static").at(0);
+  EXPECT_EQ(formats_of(rock["layout"]), "position:unorm16x4 normal:snorm16x2 uv0:float16x2 ");
+  EXPECT_TRUE(rock.contains("position_decode"));
+  EXPECT_LT(rock["acmr"].get<double>(), 1.0);  // vertex-cache ordered
+  std::map<std::string, std::string> codec;
+  for (const json& c : s["chunks"]) codec[c["name"]] = c["codec"];
+  EXPECT_EQ(codec["geo/rock/0"], "meshopt_zstd");
+  EXPECT_EQ(codec["geo/flag/0"], "meshopt");
+  EXPECT_EQ(codec["geo/ring_shadow/0"], "none");
+
+  const json flag = geobuffers_of(s, "dynamic").at(0);
+  EXPECT_TRUE(flag["dynamic"].get<bool>());
+  EXPECT_EQ(formats_of(flag["layout"]), "position:float32x3 ");
+  ASSERT_EQ(flag["streams"].size(), 1u);
+  EXPECT_EQ(flag["streams"][0]["count"], flag["vertices"]);
+
+  // 13 x 13 grid points, one quad each, over the shared quad indices.
+  const json grass = geobuffers_of(s, "sprites").at(0);
+  EXPECT_EQ(grass["vertices"], 4 * 169);
+  EXPECT_EQ(grass["index_source"], "shared_quads");
+  EXPECT_EQ(geobuffers_of(s, "trees").at(0)["vertices"], 4 * 144);  // one per face
+  ASSERT_TRUE(s["shared_quads"].is_object());
+  EXPECT_GE(s["shared_quads"]["quads"].get<int>(), 169);
+
+  // A cube's 12 edges as quads; a 12 x 24 torus has 576 edges.
+  EXPECT_EQ(geobuffers_of(s, "thicklines").at(0)["vertices"], 48);
+  EXPECT_EQ(geobuffers_of(s, "outlines").at(0)["vertices"], 2 * 576);
+  EXPECT_EQ(geobuffers_of(s, "outlines").at(0)["primitive"], "lines");
+  EXPECT_EQ(geobuffers_of(s, "finns").at(0)["vertices"], 2 * 576);
+  const json shadow = geobuffers_of(s, "shadow").at(0);
+  EXPECT_EQ(shadow["vertices"], 2 * 288);
+  ASSERT_EQ(shadow["streams"].size(), 2u);
+  EXPECT_EQ(shadow["streams"][0]["count"], 288);  // a plane per face
+  EXPECT_EQ(shadow["streams"][1]["count"], 576);  // a record per edge
+}
+
+TEST(Cli, ProgramsSampleIsByteIdenticalAcrossThreadCounts) {
+  kiln::test::TempDir a, b;
+  ASSERT_EQ(kiln({"bake", kPrograms.string(), "-o", a.path().string(), "-j", "1"}).code, 0);
+  ASSERT_EQ(kiln({"bake", kPrograms.string(), "-o", b.path().string(), "-j", "2"}).code, 0);
+  for (const fs::path& f : files_in(a.path()))
+    EXPECT_EQ(slurp(f), slurp(b.path() / f.filename()))
+        << f.filename() << " differs between -j 1 and -j 2";
+}
+
+TEST(Cli, BadExportSettingsNameTheExportAndPointer) {
+  kiln::test::TempDir dir;
+  const fs::path p = dir.path() / "p.kiln.json";
+  std::ofstream(p) << R"({"kiln": 1, "name": "p",
+    "ops": [{"id": "box", "op": "mesh.cube"}],
+    "exports": [
+      {"name": "a", "mesh": "box", "vertex": {"normal": "oct12", "attributes": ["uv0"]}},
+      {"name": "b", "mesh": "box", "program": "outlines", "vertex": {"position": "unorm16"}},
+      {"name": "c", "mesh": "box", "compression": "lz4", "sprites": {"size": 2}}]})";
+  RunResult r = kiln({"check", p.string()});
+  EXPECT_EQ(r.code, 1);
+  for (const char* want :
+       {"/exports/0/vertex/normal", "/exports/0/vertex/attributes", "/exports/1/vertex",
+        "/exports/2/compression", "/exports/2/sprites", "export 'a'", "oct16", "meshopt_zstd"})
+    EXPECT_NE(r.err.find(want), std::string::npos) << want << "\n" << r.err;
+  kiln::test::TempDir out;
+  EXPECT_EQ(kiln({"bake", p.string(), "-o", out.path().string()}).code, 1);
+  EXPECT_TRUE(files_in(out.path()).empty());
+}
+
+TEST(Cli, ShadowOfAnOpenMeshNamesTheOpenEdges) {
+  kiln::test::TempDir dir;
+  const fs::path p = dir.path() / "p.kiln.json";
+  std::ofstream(p) << R"({"kiln": 1, "name": "p",
+    "ops": [{"id": "floor", "op": "mesh.grid", "params": {"segments": [2, 2]}}],
+    "exports": [{"name": "floor", "mesh": "floor", "program": "shadow"}]})";
+  kiln::test::TempDir out;
+  RunResult r = kiln({"bake", p.string(), "-o", out.path().string()});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("export 'floor'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("8 open (boundary) edges"), std::string::npos) << r.err;
+  EXPECT_TRUE(files_in(out.path()).empty());
 }
 
 TEST(Cli, TwoProjectsWritingTheSameFileIsAnError) {
