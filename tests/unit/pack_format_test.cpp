@@ -15,6 +15,7 @@
 #define XXH_INLINE_ALL
 #include <xxhash.h>
 
+#include "formats/pack/geobuffer_codec.h"
 #include "formats/pack/pack_chunks.h"
 #include "formats/pack/pack_reader.h"
 #include "formats/pack/pack_writer.h"
@@ -607,6 +608,19 @@ TEST(PackRecords, EveryFormatSemanticStreamAndIndexSourceRoundTrips) {
   for (uint32_t id = 1; id <= kMaxAttributeSemantic; ++id)
     EXPECT_EQ(semantic_from_name(semantic_name(AttributeSemantic(id))), AttributeSemantic(id));
   EXPECT_EQ(semantic_name(AttributeSemantic(kMaxAttributeSemantic + 1)), nullptr);
+
+  // Through whole packs with every codec, and through the meshopt codec alone
+  // (random bytes do not shrink, so the writer may store them as they are).
+  for (const GeoBuffer& b : {g, quads}) {
+    const Bytes raw = encode_geobuffer(b);
+    EXPECT_EQ(decode_geobuffer_meshopt(encode_geobuffer_meshopt(raw), raw.size()), raw);
+    for (Codec codec : {Codec::None, Codec::Zstd, Codec::MeshoptVertexIndex, Codec::MeshoptZstd}) {
+      Bytes pack = build_pack({{"geo/x/0", ChunkKind::GeoBuffer, codec, raw}});
+      PackReader r{std::span<const uint8_t>(pack)};
+      EXPECT_EQ(r.decode(0), raw) << uint32_t(codec);
+      expect_same_everything(decode_geobuffer(r.decode(0)), b);
+    }
+  }
 }
 
 TEST(PackRecords, GeoBufferSectionsAndStreamsAre64ByteAligned) {
