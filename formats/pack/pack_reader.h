@@ -1,5 +1,5 @@
 // Reads `.kpack` files (format: formats/pack/SPEC.md). Needs only the C++
-// standard library, zstd and xxHash, so a runtime can embed it.
+// standard library, zstd, xxHash and meshoptimizer, so a runtime can embed it.
 //
 // Untrusted files are safe to open: the header and the whole table of contents
 // are validated before any payload byte is touched, and no access goes outside
