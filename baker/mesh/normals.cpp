@@ -80,6 +80,17 @@ bool unit_edge(glm::vec3 d, glm::vec3& out) {
 typedef float f32x4 __attribute__((vector_size(16)));
 typedef int32_t i32x4 __attribute__((vector_size(16)));
 
+// Lane-wise mask ? a : b, for the all-ones / all-zeros masks that vector
+// comparisons give (written with bit operations: GCC and Clang agree on them).
+f32x4 select(i32x4 mask, f32x4 a, f32x4 b) {
+  return (f32x4)((mask & (i32x4)a) | (~mask & (i32x4)b));
+}
+
+// Lane i takes lane i - 1 (lane 0 takes lane 3).
+f32x4 rotate_back(f32x4 v) {
+  return f32x4{v[3], v[0], v[1], v[2]};
+}
+
 f32x4 sqrt4(f32x4 v) {
   for (int i = 0; i < 4; ++i) v[i] = std::sqrt(v[i]);  // one sqrtps
   return v;
@@ -88,14 +99,14 @@ f32x4 sqrt4(f32x4 v) {
 // acos_fast on four lanes.
 f32x4 acos_fast4(f32x4 x) {
   const f32x4 zero{}, one = zero + 1.0f;
-  f32x4 a = x < zero ? -x : x;
-  a = a > one ? one : a;
+  f32x4 a = select(x < zero, -x, x);
+  a = select(a > one, one, a);
   const f32x4 a2 = a * a, a4 = a2 * a2;
   const f32x4 p =
       (1.5707963050f - 0.2145988016f * a) + (0.0889789874f - 0.0501743046f * a) * a2 +
       ((0.0308918810f - 0.0170881256f * a) + (0.0066700901f - 0.0012624911f * a) * a2) * a4;
   const f32x4 r = sqrt4(one - a) * p;
-  return x < zero ? std::numbers::pi_v<float> - r : r;
+  return select(x < zero, std::numbers::pi_v<float> - r, r);
 }
 
 // The interior angles of a quad with corner positions p[0..3], 0 at a
@@ -111,16 +122,13 @@ f32x4 quad_angles(const glm::vec3 p[4]) {
   }
   const f32x4 zero{}, one = zero + 1.0f;
   const f32x4 l2 = ex * ex + ey * ey + ez * ez;
-  const f32x4 inv = l2 > zero ? one / sqrt4(l2) : zero;
+  const f32x4 inv = select(l2 > zero, one / sqrt4(l2), zero);
   ex *= inv;
   ey *= inv;
   ez *= inv;
   // Corner i lies between edge i - 1 (reversed) and edge i.
-  const i32x4 back{3, 0, 1, 2};
-  const f32x4 d = -(__builtin_shuffle(ex, back) * ex + __builtin_shuffle(ey, back) * ey +
-                    __builtin_shuffle(ez, back) * ez);
-  const f32x4 angle = acos_fast4(d);
-  return (inv > zero) & (__builtin_shuffle(inv, back) > zero) ? angle : zero;
+  const f32x4 d = -(rotate_back(ex) * ex + rotate_back(ey) * ey + rotate_back(ez) * ez);
+  return select((inv > zero) & (rotate_back(inv) > zero), acos_fast4(d), zero);
 }
 
 // What the fan walk needs about a mesh, with its options folded in.
