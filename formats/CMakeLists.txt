@@ -7,11 +7,13 @@ file(GLOB KILN_PROJECT_FORMAT_SOURCES CONFIGURE_DEPENDS project/*.cpp)
 add_library(kiln_project_format STATIC ${KILN_PROJECT_FORMAT_SOURCES})
 target_link_libraries(kiln_project_format PUBLIC kiln_io nlohmann_json::nlohmann_json fmt::fmt)
 
-# The pack reader is kept dependency-light (zstd, xxHash, meshoptimizer) so runtimes can embed it.
+# The pack reader is kept dependency-light (zstd, xxHash, meshoptimizer) so runtimes can embed it;
+# Draco is needed only by the Draco GeoBuffer codec (pack/draco_codec.{h,cpp}).
 file(GLOB KILN_PACK_SOURCES CONFIGURE_DEPENDS pack/*.cpp)
 add_library(kiln_pack STATIC ${KILN_PACK_SOURCES})
 target_include_directories(kiln_pack PUBLIC ${PROJECT_SOURCE_DIR} ${XXHASH_INCLUDE_DIR})
 target_link_libraries(kiln_pack PUBLIC kiln_io zstd::libzstd_shared meshoptimizer::meshoptimizer)
+target_link_libraries(kiln_pack PRIVATE draco::draco)
 
 file(GLOB KILN_IMAGE_SOURCES CONFIGURE_DEPENDS image/*.cpp)
 add_library(kiln_image STATIC ${KILN_IMAGE_SOURCES})

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <map>
+#include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
+#include "formats/pack/draco_codec.h"
 #include "formats/pack/pack_chunks.h"
 #include "packer/pack_records.h"
 
@@ -55,6 +57,8 @@ Codec geo_codec(GeoCompression compression) {
       return Codec::MeshoptVertexIndex;
     case GeoCompression::meshopt_zstd:
       return Codec::MeshoptZstd;
+    case GeoCompression::draco:
+      return Codec::Draco;
   }
   return Codec::Zstd;
 }
@@ -95,7 +99,15 @@ std::vector<PackChunkInput> assemble_pack(const std::string& project_name,
     for (size_t i = 0; i < e.geobuffers.size(); ++i) {
       const GeoBuffer& g = e.geobuffers[i];
       std::string name = "geo/" + e.name + "/" + std::to_string(i);
-      chunks.push_back({name, ChunkKind::GeoBuffer, geo_codec(e.compression), encode_geobuffer(g)});
+      std::vector<uint8_t> bytes = encode_geobuffer(g);
+      if (e.compression == GeoCompression::draco) {
+        const std::string why = draco_unsupported_reason(parse_geobuffer_chunk(bytes));
+        if (!why.empty())
+          throw std::runtime_error("export '" + e.name + "': program '" + g.program +
+                                   "' cannot use compression draco (GeoBuffer " +
+                                   std::to_string(i) + "): " + why);
+      }
+      chunks.push_back({name, ChunkKind::GeoBuffer, geo_codec(e.compression), std::move(bytes)});
       geos.push_back(name);
       if (g.index_source == IndexSource::SharedQuads) {
         shared_quads = true;

@@ -14,8 +14,10 @@
 namespace kiln {
 
 // How an export's GeoBuffer chunks are stored: as they are, zstd, the meshopt
-// vertex/index codecs, or meshopt then zstd (SPEC.md, "Meshopt codecs").
-enum class GeoCompression { none, zstd, meshopt, meshopt_zstd };
+// vertex/index codecs, meshopt then zstd (SPEC.md, "Meshopt codecs"), or Draco
+// (SPEC.md, "Draco codec": smallest, lossy, reorders vertices and triangles;
+// triangle GeoBuffers with their own indices and a position only).
+enum class GeoCompression { none, zstd, meshopt, meshopt_zstd, draco };
 
 // The pack codec of a GeoCompression.
 Codec geo_codec(GeoCompression compression);
@@ -39,6 +41,9 @@ struct PackTextureExport {
 // storage_suffix, and "geo/quads" (a QuadIndices chunk, named by the meta's
 // "quad_indices") when a GeoBuffer uses IndexSource::SharedQuads: sized for the
 // largest such GeoBuffer, 2-byte indices when it has at most 65536 vertices.
+// Throws std::runtime_error naming the export and program when an export asks
+// for draco and one of its GeoBuffers cannot take it (lines, shared quads, no
+// position, dynamic, vertex-referencing streams).
 std::vector<PackChunkInput> assemble_pack(const std::string& project_name,
                                           const std::vector<PackMeshExport>& meshes,
                                           const std::vector<PackTextureExport>& textures);

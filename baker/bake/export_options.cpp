@@ -137,7 +137,8 @@ bool read_export_options(const ExportDecl& x, const JsonDocument& doc, Diagnosti
                              {{"none", GeoCompression::none},
                               {"zstd", GeoCompression::zstd},
                               {"meshopt", GeoCompression::meshopt},
-                              {"meshopt_zstd", GeoCompression::meshopt_zstd}},
+                              {"meshopt_zstd", GeoCompression::meshopt_zstd},
+                              {"draco", GeoCompression::draco}},
                              out.compression);
   }
 

@@ -42,6 +42,8 @@ const char* codec_name(Codec c) {
       return "meshopt";
     case Codec::MeshoptZstd:
       return "meshopt_zstd";
+    case Codec::Draco:
+      return "draco";
   }
   return "?";
 }

@@ -3,7 +3,8 @@
 //
 // This header, pack_reader.{h,cpp}, pack_chunks.{h,cpp} and geobuffer_codec.{h,cpp}
 // need only the C++ standard library, zstd, xxHash and meshoptimizer, so a
-// runtime can embed them as they are.
+// runtime can embed them as they are; draco_codec.{h,cpp}, which the reader
+// calls for Codec::Draco chunks, also needs Draco.
 #pragma once
 
 #include <cstdint>
@@ -39,6 +40,8 @@ enum class Codec : uint32_t {
   Zstd = 1,                // zstd frame
   MeshoptVertexIndex = 2,  // GeoBuffer chunks only: meshopt vertex and index codecs per section
   MeshoptZstd = 3,         // GeoBuffer chunks only: MeshoptVertexIndex bytes in one zstd frame
+  Draco = 4,  // triangle GeoBuffer chunks only: vertices and indices as one Draco mesh (lossy,
+              // reorders vertices); decodes to what Draco gives back (SPEC.md, "Draco codec")
 };
 
 // Ids used inside GeoBuffer chunks (SPEC.md, "GeoBuffer chunk").

@@ -15,6 +15,7 @@
 #define XXH_INLINE_ALL
 #include <xxhash.h>
 
+#include "formats/pack/draco_codec.h"
 #include "formats/pack/geobuffer_codec.h"
 #include "formats/pack/pack_bytes.h"
 
@@ -121,15 +122,19 @@ bool ChunkStream::refill() {
     produced_ = stored_.size();
     return true;
   }
-  if (codec_ == Codec::MeshoptVertexIndex || codec_ == Codec::MeshoptZstd) return refill_meshopt();
+  if (codec_ == Codec::MeshoptVertexIndex || codec_ == Codec::MeshoptZstd || codec_ == Codec::Draco)
+    return refill_meshopt();
   return refill_zstd();
 }
 
 bool ChunkStream::refill_meshopt() {
-  // The whole chunk is decoded at once: meshopt sections are not streamable.
+  // The whole chunk is decoded at once: meshopt sections and Draco meshes are
+  // not streamable.
   finished_ = true;
   try {
-    if (codec_ == Codec::MeshoptZstd) {
+    if (codec_ == Codec::Draco) {
+      buffer_ = decode_geobuffer_draco(stored_, decoded_size_);
+    } else if (codec_ == Codec::MeshoptZstd) {
       // Meshopt bytes are at most slightly larger than the chunk they encode
       // (the writer only keeps them when smaller), so twice the decoded size
       // bounds what a frame may hold.
@@ -329,9 +334,10 @@ void PackReader::validate() {
     uint32_t kind = load_u32(e + 64);
     uint32_t codec = load_u32(e + 68);
     if (kind < 1 || kind > 4) fail(w + "unknown kind " + std::to_string(kind));
-    if (codec > 3) fail(w + "unknown codec " + std::to_string(codec));
+    if (codec > 4) fail(w + "unknown codec " + std::to_string(codec));
     if (codec >= 2 && kind != uint32_t(ChunkKind::GeoBuffer))
-      fail(w + "meshopt codec " + std::to_string(codec) + " on a chunk that is not a GeoBuffer");
+      fail(w + (codec == 4 ? "Draco" : "meshopt") + " codec " + std::to_string(codec) +
+           " on a chunk that is not a GeoBuffer");
     c.kind = ChunkKind(kind);
     c.codec = Codec(codec);
     c.offset = load_u64(e + 72);

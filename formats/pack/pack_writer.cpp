@@ -10,6 +10,7 @@
 #include <xxhash.h>
 
 #include "formats/io/atomic_file.h"
+#include "formats/pack/draco_codec.h"
 #include "formats/pack/geobuffer_codec.h"
 #include "formats/pack/pack_bytes.h"
 
@@ -34,11 +35,13 @@ void check_input(size_t i, const PackChunkInput& c, std::set<std::string_view>& 
   if (c.kind != ChunkKind::Meta && c.kind != ChunkKind::GeoBuffer && c.kind != ChunkKind::Texture &&
       c.kind != ChunkKind::QuadIndices)
     throw PackError(label + ": unknown kind " + std::to_string(uint32_t(c.kind)));
-  if (uint32_t(c.codec) > uint32_t(Codec::MeshoptZstd))
+  if (uint32_t(c.codec) > uint32_t(Codec::Draco))
     throw PackError(label + ": unknown codec " + std::to_string(uint32_t(c.codec)));
   if ((c.codec == Codec::MeshoptVertexIndex || c.codec == Codec::MeshoptZstd) &&
       c.kind != ChunkKind::GeoBuffer)
     throw PackError(label + ": meshopt codecs are for GeoBuffer chunks only");
+  if (c.codec == Codec::Draco && c.kind != ChunkKind::GeoBuffer)
+    throw PackError(label + ": the Draco codec is for GeoBuffer chunks only");
   if (c.data.size() > kMaxDecodedChunkSize)
     throw PackError(label + ": " + std::to_string(c.data.size()) +
                     " bytes, more than the limit of " + std::to_string(kMaxDecodedChunkSize));
@@ -76,6 +79,9 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks) {
   if (!cctx) throw PackError("zstd: cannot create a compression context");
   std::vector<std::vector<uint8_t>> compressed(chunks.size());
   std::vector<Codec> codecs(chunks.size(), Codec::None);
+  // A Draco chunk decodes to what Draco gives back, not to its input: that is
+  // the chunk's decoded form (its TOC decoded size).
+  std::vector<std::vector<uint8_t>> draco_decoded(chunks.size());
   for (size_t i = 0; i < chunks.size(); ++i) {
     const PackChunkInput& c = chunks[i];
     if (c.codec == Codec::None || c.data.empty()) continue;
@@ -84,6 +90,17 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks) {
     Codec codec = c.codec;
     if (c.codec == Codec::Zstd) {
       z = compress(cctx.get(), c.data, label);
+    } else if (c.codec == Codec::Draco) {
+      try {
+        DracoEncoded d = encode_geobuffer_draco(c.data);
+        // The reader must get exactly the decoded chunk computed here.
+        if (decode_geobuffer_draco(d.stored, d.decoded.size()) != d.decoded)
+          throw PackError("draco: the encoded chunk does not decode to the same bytes");
+        z = std::move(d.stored);
+        draco_decoded[i] = std::move(d.decoded);
+      } catch (const PackError& e) {
+        throw PackError(label + ": " + e.what());
+      }
     } else {
       try {
         z = encode_geobuffer_meshopt(c.data);
@@ -105,8 +122,13 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks) {
     if (z.size() < c.data.size()) {
       compressed[i] = std::move(z);
       codecs[i] = codec;
+    } else {
+      draco_decoded[i].clear();
     }
   }
+  auto decoded_size = [&](size_t i) -> uint64_t {
+    return codecs[i] == Codec::Draco ? draco_decoded[i].size() : chunks[i].data.size();
+  };
   auto stored = [&](size_t i) -> const std::vector<uint8_t>& {
     return codecs[i] != Codec::None ? compressed[i] : chunks[i].data;
   };
@@ -131,7 +153,7 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks) {
     store_u32(e + 68, uint32_t(codecs[i]));
     store_u64(e + 72, offsets[i]);
     store_u64(e + 80, s.size());
-    store_u64(e + 88, chunks[i].data.size());
+    store_u64(e + 88, decoded_size(i));
     store_u64(e + 96, XXH3_64bits(s.data(), s.size()));
     if (!s.empty()) std::memcpy(out.data() + offsets[i], s.data(), s.size());
   }
