@@ -405,6 +405,7 @@ TEST(Cli, ProgramsSamplePacksEveryProgramWithItsLayoutAndCodec) {
   std::map<std::string, std::string> codec;
   for (const json& c : s["chunks"]) codec[c["name"]] = c["codec"];
   EXPECT_EQ(codec["geo/rock/0"], "meshopt_zstd");
+  EXPECT_EQ(codec["geo/rock_small/0"], "draco");
   EXPECT_EQ(codec["geo/flag/0"], "meshopt");
   EXPECT_EQ(codec["geo/ring_shadow/0"], "none");
 
