@@ -50,6 +50,12 @@ endif()
 target_compile_definitions(mesh_tangents_test PRIVATE KILN_NODE="${KILN_NODE_EXECUTABLE}"
   KILN_MIKKTSPACE_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/tools/mikktspace-reference.mjs")
 
+# The pack benchmarks compare sizes with gltfpack (npm `gltfpack`) through node.
+if(TARGET kiln_bench)
+  target_compile_definitions(kiln_bench PRIVATE KILN_NODE="${KILN_NODE_EXECUTABLE}"
+    KILN_GLTFPACK="${CMAKE_CURRENT_SOURCE_DIR}/tools/node_modules/gltfpack/cli.js")
+endif()
+
 # End-to-end tests run the real `kiln` binary.
 file(GLOB KILN_E2E_TEST_SOURCES CONFIGURE_DEPENDS e2e/*_test.cpp)
 if(KILN_E2E_TEST_SOURCES)
