@@ -370,3 +370,48 @@ BENCHMARK(BM_PackDecode)
     ->UseRealTime();
 
 }  // namespace
+
+namespace {
+
+// What the zstd stage of BM_PackDecode costs on its own: ZSTD_decompressDCtx
+// of the chunk's stored frame into a kept buffer (no checksum, no stream, no
+// meshopt stage). Counter `GB/s` of the frame's decompressed bytes (the whole
+// chunk for zstd, the meshopt-coded bytes for meshopt_zstd), `x_memcpy` as in
+// BM_PackDecode over the same bytes.
+void BM_PackZstdFrame(benchmark::State& state) {
+  const auto compression = GeoCompression(state.range(0));
+  const GridPack& p = grid_pack(compression);
+  const kiln::PackReader r{std::span<const uint8_t>(p.bytes)};
+  const std::span<const uint8_t> stored = r.stored(p.chunk);
+  const unsigned long long size = ZSTD_getFrameContentSize(stored.data(), stored.size());
+  if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN) {
+    state.SkipWithError("the chunk is not one zstd frame with its size");
+    return;
+  }
+  std::vector<uint8_t> out(size);
+  ZSTD_DCtx* dctx = ZSTD_createDCtx();
+  const double baseline = memcpy_seconds(out.size());
+  ZSTD_decompressDCtx(dctx, out.data(), out.size(), stored.data(), stored.size());  // warm-up
+  for (auto _ : state) {
+    const size_t n =
+        ZSTD_decompressDCtx(dctx, out.data(), out.size(), stored.data(), stored.size());
+    benchmark::DoNotOptimize(n);
+    benchmark::DoNotOptimize(out.data());
+  }
+  ZSTD_freeDCtx(dctx);
+  state.counters["GB/s"] = benchmark::Counter(double(out.size()) * double(state.iterations()) / 1e9,
+                                              benchmark::Counter::kIsRate);
+  state.counters["x_memcpy"] =
+      benchmark::Counter(baseline * double(state.iterations()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["frame_bytes"] = double(out.size());
+  state.SetLabel(codec_name(compression));
+}
+BENCHMARK(BM_PackZstdFrame)
+    ->ArgName("codec")
+    ->Arg(int(GeoCompression::zstd))
+    ->Arg(int(GeoCompression::meshopt_zstd))
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
+
+}  // namespace
