@@ -12,7 +12,7 @@ namespace kiln {
 
 // Storage of vertex attributes (static and dynamic programs; the others use
 // float32 throughout).
-enum class PositionStorage { float32, unorm16 };  // unorm16: Unorm16x4 + PositionDecode
+enum class PositionStorage { float32, unorm16 };      // unorm16: Unorm16x4 + PositionDecode
 enum class NormalStorage { float32, oct16, snorm8 };  // tangents: float32 or Snorm8x4 otherwise
 enum class UvStorage { float32, float16 };
 enum class ColorStorage { float32, unorm8 };

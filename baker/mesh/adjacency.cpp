@@ -9,7 +9,6 @@
 #include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
 
-
 namespace kiln {
 namespace {
 

@@ -34,8 +34,9 @@
 // size checks, a fresh vector), after one untimed call. Counters: `GB/s` of
 // decoded vertex + index bytes (the GeoBuffer's vertices and indices, 4.0 MB;
 // the chunk's few hundred header bytes and padding are left out) and
-// `x_memcpy` = decode time / the time memcpy (best of 20 in this run, into a
-// kept buffer) takes to copy those bytes. Target for meshopt_zstd: >= 1 GB/s.
+// `x_memcpy` = the time memcpy (best of 20 in this run, into a kept buffer)
+// takes to copy those bytes / decode time, as texture_bench reports it: the
+// fraction of memcpy speed decoding reaches. Target for meshopt_zstd: >= 1 GB/s.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -130,6 +131,8 @@ const char* codec_name(GeoCompression c) {
       return "meshopt";
     case GeoCompression::meshopt_zstd:
       return "meshopt_zstd";
+    case GeoCompression::draco:
+      return "draco";
   }
   return "?";
 }
@@ -144,6 +147,8 @@ const char* stored_codec_name(kiln::Codec c) {
       return "MeshoptVertexIndex";
     case kiln::Codec::MeshoptZstd:
       return "MeshoptZstd";
+    case kiln::Codec::Draco:
+      return "Draco";
   }
   return "?";
 }
@@ -156,7 +161,7 @@ struct GridPack {
 };
 
 const GridPack& grid_pack(GeoCompression compression) {
-  static GridPack packs[4];
+  static GridPack packs[int(GeoCompression::draco) + 1];
   GridPack& p = packs[int(compression)];
   if (p.bytes.empty()) {
     kiln::PackMeshExport e{"grid", "static", {quantised_geobuffer()}, {nullptr}, compression};
@@ -323,6 +328,7 @@ BENCHMARK(BM_PackSize)
     ->Arg(int(GeoCompression::zstd))
     ->Arg(int(GeoCompression::meshopt))
     ->Arg(int(GeoCompression::meshopt_zstd))
+    ->Arg(int(GeoCompression::draco))
     ->Iterations(1);
 
 // memcpy time of `bytes` into a kept buffer, best of 20 after a warm-up.
@@ -355,8 +361,7 @@ void BM_PackDecode(benchmark::State& state) {
   state.counters["GB/s"] =
       benchmark::Counter(bytes * double(state.iterations()) / 1e9, benchmark::Counter::kIsRate);
   state.counters["x_memcpy"] =
-      benchmark::Counter(baseline * double(state.iterations()),
-                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+      benchmark::Counter(baseline * double(state.iterations()), benchmark::Counter::kIsRate);
   state.SetLabel(std::string(codec_name(compression)) + " stored as " +
                  stored_codec_name(r.chunk(p.chunk).codec));
 }
@@ -366,6 +371,7 @@ BENCHMARK(BM_PackDecode)
     ->Arg(int(GeoCompression::zstd))
     ->Arg(int(GeoCompression::meshopt))
     ->Arg(int(GeoCompression::meshopt_zstd))
+    ->Arg(int(GeoCompression::draco))
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 
@@ -376,8 +382,8 @@ namespace {
 // What the zstd stage of BM_PackDecode costs on its own: ZSTD_decompressDCtx
 // of the chunk's stored frame into a kept buffer (no checksum, no stream, no
 // meshopt stage). Counter `GB/s` of the frame's decompressed bytes (the whole
-// chunk for zstd, the meshopt-coded bytes for meshopt_zstd), `x_memcpy` as in
-// BM_PackDecode over the same bytes.
+// chunk for zstd, the meshopt-coded bytes for meshopt_zstd), `x_memcpy` (memcpy time / decode time)
+// as in BM_PackDecode over the same bytes.
 void BM_PackZstdFrame(benchmark::State& state) {
   const auto compression = GeoCompression(state.range(0));
   const GridPack& p = grid_pack(compression);
@@ -402,8 +408,7 @@ void BM_PackZstdFrame(benchmark::State& state) {
   state.counters["GB/s"] = benchmark::Counter(double(out.size()) * double(state.iterations()) / 1e9,
                                               benchmark::Counter::kIsRate);
   state.counters["x_memcpy"] =
-      benchmark::Counter(baseline * double(state.iterations()),
-                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+      benchmark::Counter(baseline * double(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["frame_bytes"] = double(out.size());
   state.SetLabel(codec_name(compression));
 }
