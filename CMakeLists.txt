@@ -14,6 +14,12 @@ option(KILN_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(KilnDependencies)
+# Debian's libdraco also exports the copy of tinygltf it bundles, a different
+# build of the same functions. Every binary names libtinygltf first (a link
+# option, ahead of all libraries), so that kiln's glTF code binds to it and
+# never to Draco's copy, which crashes on kiln's models; only Draco's own glTF
+# code, which kiln never calls, could see the swap.
+add_link_options("LINKER:--no-as-needed" "$<TARGET_FILE:TinyGLTF::TinyGLTF>")
 
 add_compile_options(-Wall -Wextra)
 # kiln never reads errno after a math call; without this every sqrt carries a

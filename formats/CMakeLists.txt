@@ -13,6 +13,7 @@ file(GLOB KILN_PACK_SOURCES CONFIGURE_DEPENDS pack/*.cpp)
 add_library(kiln_pack STATIC ${KILN_PACK_SOURCES})
 target_include_directories(kiln_pack PUBLIC ${PROJECT_SOURCE_DIR} ${XXHASH_INCLUDE_DIR})
 target_link_libraries(kiln_pack PUBLIC kiln_io zstd::libzstd_shared meshoptimizer::meshoptimizer)
+# (libtinygltf comes first in every link: see the top-level CMakeLists.txt.)
 target_link_libraries(kiln_pack PRIVATE draco::draco)
 
 file(GLOB KILN_IMAGE_SOURCES CONFIGURE_DEPENDS image/*.cpp)

@@ -32,52 +32,6 @@ const char* kind_name(ChunkKind k) {
   return "?";
 }
 
-const char* codec_name(Codec c) {
-  switch (c) {
-    case Codec::None:
-      return "none";
-    case Codec::Zstd:
-      return "zstd";
-    case Codec::MeshoptVertexIndex:
-      return "meshopt";
-    case Codec::MeshoptZstd:
-      return "meshopt_zstd";
-    case Codec::Draco:
-      return "draco";
-  }
-  return "?";
-}
-
-const char* format_name(AttributeFormat f) {
-  switch (f) {
-    case AttributeFormat::Float32x2:
-      return "float32x2";
-    case AttributeFormat::Float32x3:
-      return "float32x3";
-    case AttributeFormat::Float32x4:
-      return "float32x4";
-    case AttributeFormat::Float32x1:
-      return "float32";
-    case AttributeFormat::Float16x2:
-      return "float16x2";
-    case AttributeFormat::Float16x4:
-      return "float16x4";
-    case AttributeFormat::Unorm16x4:
-      return "unorm16x4";
-    case AttributeFormat::Snorm16x2:
-      return "snorm16x2";
-    case AttributeFormat::Snorm8x4:
-      return "snorm8x4";
-    case AttributeFormat::Unorm8x4:
-      return "unorm8x4";
-    case AttributeFormat::Uint32x1:
-      return "uint32";
-    case AttributeFormat::Uint32x4:
-      return "uint32x4";
-  }
-  return "?";
-}
-
 const char* primitive_name(PrimitiveKind p) {
   switch (p) {
     case PrimitiveKind::Triangles:
@@ -94,7 +48,7 @@ json layout_json(const std::vector<GeoAttributeDesc>& attributes) {
   json layout = json::array();
   for (const GeoAttributeDesc& a : attributes)
     layout.push_back({{"semantic", semantic_name(a.semantic)},
-                      {"format", format_name(a.format)},
+                      {"format", attribute_format_name(a.format)},
                       {"offset", a.offset}});
   return layout;
 }

@@ -122,7 +122,7 @@ json project_schema(const Registry& registry) {
             {"uv", {{"enum", {"float32", "float16"}}, {"default", "float32"}}},
             {"color", {{"enum", {"float32", "unorm8"}}, {"default", "float32"}}}}}}},
         {"compression",
-         {{"enum", {"none", "zstd", "meshopt", "meshopt_zstd"}}, {"default", "zstd"}}},
+         {{"enum", {"none", "zstd", "meshopt", "meshopt_zstd", "draco"}}, {"default", "zstd"}}},
         {"sprites",
          {{"type", "object"},
           {"additionalProperties", false},

@@ -561,4 +561,50 @@ TextureChunk parse_texture_chunk(std::span<const uint8_t> bytes) {
   return t;
 }
 
+const char* codec_name(Codec c) {
+  switch (c) {
+    case Codec::None:
+      return "none";
+    case Codec::Zstd:
+      return "zstd";
+    case Codec::MeshoptVertexIndex:
+      return "meshopt";
+    case Codec::MeshoptZstd:
+      return "meshopt_zstd";
+    case Codec::Draco:
+      return "draco";
+  }
+  return "?";
+}
+
+const char* attribute_format_name(AttributeFormat f) {
+  switch (f) {
+    case AttributeFormat::Float32x2:
+      return "float32x2";
+    case AttributeFormat::Float32x3:
+      return "float32x3";
+    case AttributeFormat::Float32x4:
+      return "float32x4";
+    case AttributeFormat::Float32x1:
+      return "float32";
+    case AttributeFormat::Float16x2:
+      return "float16x2";
+    case AttributeFormat::Float16x4:
+      return "float16x4";
+    case AttributeFormat::Unorm16x4:
+      return "unorm16x4";
+    case AttributeFormat::Snorm16x2:
+      return "snorm16x2";
+    case AttributeFormat::Snorm8x4:
+      return "snorm8x4";
+    case AttributeFormat::Unorm8x4:
+      return "unorm8x4";
+    case AttributeFormat::Uint32x1:
+      return "uint32";
+    case AttributeFormat::Uint32x4:
+      return "uint32x4";
+  }
+  return "?";
+}
+
 }  // namespace kiln

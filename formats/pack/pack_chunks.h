@@ -132,6 +132,11 @@ TextureChunk parse_texture_chunk(std::span<const uint8_t> bytes);
 const char* semantic_name(AttributeSemantic semantic);
 std::optional<AttributeSemantic> semantic_from_name(std::string_view name);
 
+// Names of codecs and attribute formats as kiln inspect prints them ("zstd",
+// "meshopt_zstd", "float32x3", "unorm16x4", ...); "?" for unknown values.
+const char* codec_name(Codec codec);
+const char* attribute_format_name(AttributeFormat format);
+
 // Bytes of one attribute value (0 for an unknown format).
 uint32_t attribute_format_size(AttributeFormat format);
 // Bytes of one component of an attribute value, its alignment (0 for an unknown format).

@@ -62,6 +62,7 @@
 #include "baker/mesh/mesh.h"
 #include "baker/mesh/normals.h"
 #include "formats/gltf/glb_writer.h"
+#include "formats/pack/pack_chunks.h"
 #include "formats/pack/pack_reader.h"
 #include "formats/pack/pack_writer.h"
 #include "packer/pack_builder.h"
@@ -133,22 +134,6 @@ const char* codec_name(GeoCompression c) {
       return "meshopt_zstd";
     case GeoCompression::draco:
       return "draco";
-  }
-  return "?";
-}
-
-const char* stored_codec_name(kiln::Codec c) {
-  switch (c) {
-    case kiln::Codec::None:
-      return "None";
-    case kiln::Codec::Zstd:
-      return "Zstd";
-    case kiln::Codec::MeshoptVertexIndex:
-      return "MeshoptVertexIndex";
-    case kiln::Codec::MeshoptZstd:
-      return "MeshoptZstd";
-    case kiln::Codec::Draco:
-      return "Draco";
   }
   return "?";
 }
@@ -320,7 +305,7 @@ void BM_PackSize(benchmark::State& state) {
   state.counters["x_gltfpack"] = kiln_bytes / double(g.geometry);
   state.counters["gltfpack_static_order"] = double(g_static.geometry);
   state.SetLabel(std::string(codec_name(compression)) + " stored as " +
-                 stored_codec_name(r.chunk(p.chunk).codec));
+                 kiln::codec_name(r.chunk(p.chunk).codec));
 }
 BENCHMARK(BM_PackSize)
     ->ArgName("codec")
@@ -363,7 +348,7 @@ void BM_PackDecode(benchmark::State& state) {
   state.counters["x_memcpy"] =
       benchmark::Counter(baseline * double(state.iterations()), benchmark::Counter::kIsRate);
   state.SetLabel(std::string(codec_name(compression)) + " stored as " +
-                 stored_codec_name(r.chunk(p.chunk).codec));
+                 kiln::codec_name(r.chunk(p.chunk).codec));
 }
 BENCHMARK(BM_PackDecode)
     ->ArgName("codec")

@@ -13,29 +13,14 @@
 
 #include "baker/mesh/primitives.h"
 #include "packer/program_edges.h"
+#include "support/geobuffer_reading.h"
 
 namespace kiln {
 namespace {
 
-// Attribute `semantic` of vertex i, as up to four floats.
-glm::vec4 read(const GeoBuffer& g, uint32_t i, const char* semantic) {
-  const VertexAttribute* a = g.layout.find(semantic);
-  EXPECT_NE(a, nullptr) << semantic;
-  if (!a) return glm::vec4(NAN);
-  glm::vec4 v(0.0f);
-  std::memcpy(&v[0], g.vertices.data() + size_t(i) * g.layout.stride + a->offset,
-              vertex_format_size(a->format));
-  return v;
-}
-glm::vec3 read3(const GeoBuffer& g, uint32_t i, const char* semantic) {
-  return glm::vec3(read(g, i, semantic));
-}
-
-uint32_t index_at(const GeoBuffer& g, size_t i) {
-  uint32_t v = 0;
-  std::memcpy(&v, g.indices.data() + g.index_size * i, g.index_size);
-  return v;
-}
+using test::index_at;
+using test::read_attribute;
+using test::read_attribute3;
 
 Mesh unit_cube() {
   return make_cube({1, 1, 1}, glm::ivec3(1));
@@ -59,12 +44,14 @@ TEST(ProgramOutlines, CubeHasTwelveEdgesEachBetweenTwoDistinctFaces) {
   for (uint32_t e = 0; e < 12; ++e) {
     EXPECT_EQ(index_at(g, 2 * e), 2 * e);
     EXPECT_EQ(index_at(g, 2 * e + 1), 2 * e + 1);
-    const glm::vec3 a = read3(g, 2 * e, "position"), b = read3(g, 2 * e + 1, "position");
+    const glm::vec3 a = read_attribute3(g, 2 * e, "position"),
+                    b = read_attribute3(g, 2 * e + 1, "position");
     ends.insert({{a.x, a.y, a.z}, {b.x, b.y, b.z}});
     EXPECT_FLOAT_EQ(glm::length(b - a), 1.0f) << "edge " << e;
     for (uint32_t end : {2 * e, 2 * e + 1}) {
-      const glm::vec3 n0 = read3(g, end, "face_normal0"), n1 = read3(g, end, "face_normal1");
-      EXPECT_EQ(read(g, end, "edge_flags").x, 0.0f);
+      const glm::vec3 n0 = read_attribute3(g, end, "face_normal0"),
+                      n1 = read_attribute3(g, end, "face_normal1");
+      EXPECT_EQ(read_attribute(g, end, "edge_flags").x, 0.0f);
       EXPECT_NEAR(glm::length(n0), 1.0f, 1e-6f);
       EXPECT_NEAR(glm::length(n1), 1.0f, 1e-6f);
       EXPECT_NEAR(glm::dot(n0, n1), 0.0f, 1e-6f) << "edge " << e << " faces are not distinct";
@@ -74,7 +61,8 @@ TEST(ProgramOutlines, CubeHasTwelveEdgesEachBetweenTwoDistinctFaces) {
         EXPECT_NEAR(glm::dot(n1, p), 0.5f, 1e-6f);
       }
     }
-    EXPECT_EQ(read3(g, 2 * e, "face_normal0"), read3(g, 2 * e + 1, "face_normal0"));
+    EXPECT_EQ(read_attribute3(g, 2 * e, "face_normal0"),
+              read_attribute3(g, 2 * e + 1, "face_normal0"));
   }
   EXPECT_EQ(ends.size(), 12u);
 }
@@ -84,8 +72,9 @@ TEST(ProgramOutlines, GridBoundaryEdgesAreFlaggedWithTheirOneFaceTwice) {
   ASSERT_EQ(g.vertex_count, 24u);  // 12 edges
   int boundary = 0;
   for (uint32_t e = 0; e < 12; ++e) {
-    const float flag = read(g, 2 * e, "edge_flags").x;
-    const glm::vec3 n0 = read3(g, 2 * e, "face_normal0"), n1 = read3(g, 2 * e, "face_normal1");
+    const float flag = read_attribute(g, 2 * e, "edge_flags").x;
+    const glm::vec3 n0 = read_attribute3(g, 2 * e, "face_normal0"),
+                    n1 = read_attribute3(g, 2 * e, "face_normal1");
     EXPECT_NEAR(glm::distance(n0, glm::vec3(0, 1, 0)), 0.0f, 1e-6f);
     if (flag == 1.0f) {
       ++boundary;
@@ -107,14 +96,15 @@ TEST(ProgramOutlines, NonManifoldEdgeUsesItsFirstTwoFacesAndFlagTwo) {
   const GeoBuffer g = build_outlines(m, {}).at(0);
   bool found = false;
   for (uint32_t e = 0; e < g.vertex_count / 2; ++e) {
-    const glm::vec3 a = read3(g, 2 * e, "position"), b = read3(g, 2 * e + 1, "position");
+    const glm::vec3 a = read_attribute3(g, 2 * e, "position"),
+                    b = read_attribute3(g, 2 * e + 1, "position");
     if (a == glm::vec3(0, 0, 0) && b == glm::vec3(1, 0, 0)) {
       found = true;
-      EXPECT_EQ(read(g, 2 * e, "edge_flags").x, 2.0f);
-      EXPECT_EQ(read3(g, 2 * e, "face_normal0"), glm::vec3(0, 0, 1));
-      EXPECT_EQ(read3(g, 2 * e, "face_normal1"), glm::vec3(0, 1, 0));
+      EXPECT_EQ(read_attribute(g, 2 * e, "edge_flags").x, 2.0f);
+      EXPECT_EQ(read_attribute3(g, 2 * e, "face_normal0"), glm::vec3(0, 0, 1));
+      EXPECT_EQ(read_attribute3(g, 2 * e, "face_normal1"), glm::vec3(0, 1, 0));
     } else {
-      EXPECT_EQ(read(g, 2 * e, "edge_flags").x, 1.0f);
+      EXPECT_EQ(read_attribute(g, 2 * e, "edge_flags").x, 1.0f);
     }
   }
   EXPECT_TRUE(found);
@@ -130,7 +120,8 @@ TEST(ProgramOutlines, EachSlotHasTheEdgesOfItsFaces) {
   EXPECT_EQ(out[1].material, 3u);
   EXPECT_EQ(out[1].vertex_count, 8u);  // one side's 4 edges
   for (uint32_t v = 0; v < 8; ++v)
-    EXPECT_EQ(read(out[1], v, "edge_flags").x, 0.0f) << "normals come from the whole mesh";
+    EXPECT_EQ(read_attribute(out[1], v, "edge_flags").x, 0.0f)
+        << "normals come from the whole mesh";
 }
 
 TEST(ProgramOutlines, InconsistentMeshThrowsAndEmptyMeshGivesNothing) {
@@ -155,10 +146,10 @@ TEST(ProgramFinns, CubeHasTheOutlineEdgesPlusUnitSmoothVertexNormals) {
                     outlines.vertices.data() + v * outlines.layout.stride, outlines.layout.stride),
         0)
         << "vertex " << v;
-    const glm::vec3 n = read3(g, v, "vertex_normal");
+    const glm::vec3 n = read_attribute3(g, v, "vertex_normal");
     EXPECT_NEAR(glm::length(n), 1.0f, 1e-5f);
     // Three right angles around each cube corner weigh equally.
-    const glm::vec3 expected = glm::normalize(glm::sign(read3(g, v, "position")));
+    const glm::vec3 expected = glm::normalize(glm::sign(read_attribute3(g, v, "position")));
     EXPECT_NEAR(glm::distance(n, expected), 0.0f, 1e-5f) << "vertex " << v;
   }
 }

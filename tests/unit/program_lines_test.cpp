@@ -10,28 +10,14 @@
 
 #include "baker/mesh/primitives.h"
 #include "packer/program_lines.h"
+#include "support/geobuffer_reading.h"
 
 namespace kiln {
 namespace {
 
-glm::vec4 read(const GeoBuffer& g, uint32_t i, const char* semantic) {
-  const VertexAttribute* a = g.layout.find(semantic);
-  EXPECT_NE(a, nullptr) << semantic;
-  if (!a) return glm::vec4(NAN);
-  glm::vec4 v(0.0f);
-  std::memcpy(&v[0], g.vertices.data() + size_t(i) * g.layout.stride + a->offset,
-              vertex_format_size(a->format));
-  return v;
-}
-glm::vec3 read3(const GeoBuffer& g, uint32_t i, const char* semantic) {
-  return glm::vec3(read(g, i, semantic));
-}
-
-uint32_t index_at(const GeoBuffer& g, size_t i) {
-  uint32_t v = 0;
-  std::memcpy(&v, g.indices.data() + g.index_size * i, g.index_size);
-  return v;
-}
+using test::index_at;
+using test::read_attribute;
+using test::read_attribute3;
 
 TEST(ProgramThicklines, CubeGivesTwelveQuadsWhoseOtherEndIsTheOppositeEnd) {
   const std::vector<GeoBuffer> out = build_thicklines(make_cube({1, 1, 1}, glm::ivec3(1)), {});
@@ -50,21 +36,22 @@ TEST(ProgramThicklines, CubeGivesTwelveQuadsWhoseOtherEndIsTheOppositeEnd) {
   std::set<std::vector<float>> edges;
   for (uint32_t q = 0; q < 12; ++q) {
     const uint32_t v = 4 * q;
-    const glm::vec3 a = read3(g, v, "position"), b = read3(g, v + 1, "position");
+    const glm::vec3 a = read_attribute3(g, v, "position"),
+                    b = read_attribute3(g, v + 1, "position");
     EXPECT_FLOAT_EQ(glm::length(b - a), 1.0f);
     edges.insert({a.x, a.y, a.z, b.x, b.y, b.z});
     // (A, B, -1), (B, A, +1), (B, A, -1), (A, B, +1): side is relative to
     // position -> other_end, so both ends of each long side agree.
-    EXPECT_EQ(read3(g, v + 2, "position"), b);
-    EXPECT_EQ(read3(g, v + 3, "position"), a);
-    EXPECT_EQ(read3(g, v, "other_end"), b);
-    EXPECT_EQ(read3(g, v + 1, "other_end"), a);
-    EXPECT_EQ(read3(g, v + 2, "other_end"), a);
-    EXPECT_EQ(read3(g, v + 3, "other_end"), b);
-    EXPECT_EQ(read(g, v, "side").x, -1.0f);
-    EXPECT_EQ(read(g, v + 1, "side").x, 1.0f);
-    EXPECT_EQ(read(g, v + 2, "side").x, -1.0f);
-    EXPECT_EQ(read(g, v + 3, "side").x, 1.0f);
+    EXPECT_EQ(read_attribute3(g, v + 2, "position"), b);
+    EXPECT_EQ(read_attribute3(g, v + 3, "position"), a);
+    EXPECT_EQ(read_attribute3(g, v, "other_end"), b);
+    EXPECT_EQ(read_attribute3(g, v + 1, "other_end"), a);
+    EXPECT_EQ(read_attribute3(g, v + 2, "other_end"), a);
+    EXPECT_EQ(read_attribute3(g, v + 3, "other_end"), b);
+    EXPECT_EQ(read_attribute(g, v, "side").x, -1.0f);
+    EXPECT_EQ(read_attribute(g, v + 1, "side").x, 1.0f);
+    EXPECT_EQ(read_attribute(g, v + 2, "side").x, -1.0f);
+    EXPECT_EQ(read_attribute(g, v + 3, "side").x, 1.0f);
     const uint32_t expected[6] = {v, v + 1, v + 2, v, v + 2, v + 3};
     for (uint32_t i = 0; i < 6; ++i) EXPECT_EQ(index_at(g, 6 * q + i), expected[i]);
   }
@@ -81,9 +68,9 @@ TEST(ProgramThicklines, WidenedQuadsAreCounterClockwiseUnderOneRuleForEveryVerte
   ASSERT_EQ(g.vertex_count, 12u);
   std::vector<glm::vec2> screen(g.vertex_count);
   for (uint32_t v = 0; v < g.vertex_count; ++v) {
-    const glm::vec2 p(read3(g, v, "position")), q(read3(g, v, "other_end"));
+    const glm::vec2 p(read_attribute3(g, v, "position")), q(read_attribute3(g, v, "other_end"));
     const glm::vec2 d = glm::normalize(q - p);
-    screen[v] = p + 0.1f * read(g, v, "side").x * glm::vec2(-d.y, d.x);
+    screen[v] = p + 0.1f * read_attribute(g, v, "side").x * glm::vec2(-d.y, d.x);
   }
   for (uint32_t t = 0; t < g.index_count / 3; ++t) {
     const glm::vec2 a = screen[index_at(g, 3 * t)], b = screen[index_at(g, 3 * t + 1)],

@@ -12,9 +12,12 @@
 
 #include "baker/mesh/primitives.h"
 #include "packer/program_shadow.h"
+#include "support/geobuffer_reading.h"
 
 namespace kiln {
 namespace {
+
+using test::index_at;
 
 glm::vec4 position(const GeoBuffer& g, uint32_t i) {
   glm::vec4 v;
@@ -40,12 +43,6 @@ glm::uvec4 edge(const GeoBuffer& g, uint32_t e) {
   glm::uvec4 r;
   std::memcpy(&r[0], stream(g, "edges").bytes.data() + 16 * size_t(e), 16);
   return r;
-}
-
-uint32_t index_at(const GeoBuffer& g, size_t i) {
-  uint32_t v = 0;
-  std::memcpy(&v, g.indices.data() + g.index_size * i, g.index_size);
-  return v;
 }
 
 // True when face f has a corner on `from` followed by one on `to`.

@@ -9,25 +9,14 @@
 
 #include "baker/mesh/primitives.h"
 #include "packer/program_sprites.h"
+#include "support/geobuffer_reading.h"
 
 namespace kiln {
 namespace {
 
-glm::vec4 read(const GeoBuffer& g, uint32_t i, const char* semantic) {
-  const VertexAttribute* a = g.layout.find(semantic);
-  EXPECT_NE(a, nullptr) << semantic;
-  if (!a) return glm::vec4(NAN);
-  glm::vec4 v(0.0f);
-  std::memcpy(&v[0], g.vertices.data() + size_t(i) * g.layout.stride + a->offset,
-              vertex_format_size(a->format));
-  return v;
-}
-glm::vec3 read3(const GeoBuffer& g, uint32_t i, const char* semantic) {
-  return glm::vec3(read(g, i, semantic));
-}
-glm::vec2 read2(const GeoBuffer& g, uint32_t i, const char* semantic) {
-  return glm::vec2(read(g, i, semantic));
-}
+using test::read_attribute;
+using test::read_attribute2;
+using test::read_attribute3;
 
 // n points on a line, no faces.
 Mesh points(uint32_t n) {
@@ -62,11 +51,11 @@ TEST(ProgramSprites, NPointsMakeNQuadsOverTheSharedQuadIndices) {
   for (uint32_t q = 0; q < 5; ++q)
     for (uint32_t i = 0; i < 4; ++i) {
       const uint32_t v = 4 * q + i;
-      EXPECT_EQ(read3(g, v, "center"), glm::vec3(float(q), 2.0f, -1.0f));
-      EXPECT_EQ(read2(g, v, "corner"), corners[i]);
-      EXPECT_EQ(read2(g, v, "uv0"), uvs[i]);
-      EXPECT_EQ(read(g, v, "size").x, 0.5f);
-      EXPECT_EQ(read3(g, v, "normal"), glm::vec3(0, 0, 1));  // no faces: +Z
+      EXPECT_EQ(read_attribute3(g, v, "center"), glm::vec3(float(q), 2.0f, -1.0f));
+      EXPECT_EQ(read_attribute2(g, v, "corner"), corners[i]);
+      EXPECT_EQ(read_attribute2(g, v, "uv0"), uvs[i]);
+      EXPECT_EQ(read_attribute(g, v, "size").x, 0.5f);
+      EXPECT_EQ(read_attribute3(g, v, "normal"), glm::vec3(0, 0, 1));  // no faces: +Z
     }
   // Any turn of a quad of side 0.5 stays within 0.25 * sqrt 2 of its centre.
   const float r = 0.25f * std::sqrt(2.0f);
@@ -83,12 +72,12 @@ TEST(ProgramSprites, FaceCentreSpritesOfACubeSitAtTheFaceCentres) {
   EXPECT_EQ(g.index_count, 36u);
   std::vector<glm::vec3> centres;
   for (uint32_t q = 0; q < 6; ++q) {
-    const glm::vec3 c = read3(g, 4 * q, "center");
-    const glm::vec3 n = read3(g, 4 * q, "normal");
+    const glm::vec3 c = read_attribute3(g, 4 * q, "center");
+    const glm::vec3 n = read_attribute3(g, 4 * q, "normal");
     // The centre of a side of the 2-cube is its unit normal.
     EXPECT_NEAR(glm::distance(c, n), 0.0f, 1e-6f) << "face " << q;
     EXPECT_NEAR(glm::length(c), 1.0f, 1e-6f);
-    for (uint32_t i = 1; i < 4; ++i) EXPECT_EQ(read3(g, 4 * q + i, "center"), c);
+    for (uint32_t i = 1; i < 4; ++i) EXPECT_EQ(read_attribute3(g, 4 * q + i, "center"), c);
     for (const glm::vec3& other : centres) EXPECT_GT(glm::distance(c, other), 1.0f);
     centres.push_back(c);
   }
@@ -102,8 +91,8 @@ TEST(ProgramTrees, CornersStandOnThePointAndBoundsTurnAboutY) {
   const glm::vec2 corners[4] = {{-1, 0}, {1, 0}, {1, 1}, {-1, 1}};
   const glm::vec2 uvs[4] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
   for (uint32_t v = 0; v < 8; ++v) {
-    EXPECT_EQ(read2(g, v, "corner"), corners[v % 4]);
-    EXPECT_EQ(read2(g, v, "uv0"), uvs[v % 4]);
+    EXPECT_EQ(read_attribute2(g, v, "corner"), corners[v % 4]);
+    EXPECT_EQ(read_attribute2(g, v, "uv0"), uvs[v % 4]);
   }
   // Width 2 turning about +Y, height 2 above the base.
   EXPECT_EQ(g.bounds_min, glm::vec3(-1, 2, -2));
@@ -119,14 +108,14 @@ TEST(ProgramSprites, AVertexGoesToTheLowestSlotOfItsFacesAndUnusedOnesToSlotZero
   ASSERT_EQ(out.size(), 3u);
   EXPECT_EQ(out[0].material, 0u);  // vertex 4
   ASSERT_EQ(out[0].vertex_count, 4u);
-  EXPECT_EQ(read3(out[0], 0, "center"), glm::vec3(5));
+  EXPECT_EQ(read_attribute3(out[0], 0, "center"), glm::vec3(5));
   EXPECT_EQ(out[1].material, 2u);  // vertices 0, 2, 3
   ASSERT_EQ(out[1].vertex_count, 12u);
-  EXPECT_EQ(read3(out[1], 4, "center"), glm::vec3(1, 1, 0));
+  EXPECT_EQ(read_attribute3(out[1], 4, "center"), glm::vec3(1, 1, 0));
   EXPECT_EQ(out[2].material, 4u);  // vertex 1
   ASSERT_EQ(out[2].vertex_count, 4u);
-  EXPECT_EQ(read3(out[2], 0, "center"), glm::vec3(1, 0, 0));
-  EXPECT_NEAR(glm::distance(read3(out[1], 0, "normal"), glm::vec3(0, 0, 1)), 0.0f, 1e-6f);
+  EXPECT_EQ(read_attribute3(out[2], 0, "center"), glm::vec3(1, 0, 0));
+  EXPECT_NEAR(glm::distance(read_attribute3(out[1], 0, "normal"), glm::vec3(0, 0, 1)), 0.0f, 1e-6f);
 }
 
 TEST(ProgramSprites, ColoursComeFromTheFirstCornerOrTheFaceMean) {
@@ -138,15 +127,16 @@ TEST(ProgramSprites, ColoursComeFromTheFirstCornerOrTheFaceMean) {
                     {0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, 0, 0}};
   const GeoBuffer g = build_sprites(m, {}).at(0);
   ASSERT_NE(g.layout.find("color0"), nullptr);
-  EXPECT_EQ(read(g, 0, "color0"), glm::vec4(1, 0, 0, 1));
-  EXPECT_EQ(read(g, 4, "color0"), glm::vec4(0, 1, 0, 1));
-  EXPECT_EQ(read(g, 8, "color0"), glm::vec4(0, 0, 1, 1));
-  EXPECT_EQ(read(g, 12, "color0"), glm::vec4(1));  // unused: opaque white
+  EXPECT_EQ(read_attribute(g, 0, "color0"), glm::vec4(1, 0, 0, 1));
+  EXPECT_EQ(read_attribute(g, 4, "color0"), glm::vec4(0, 1, 0, 1));
+  EXPECT_EQ(read_attribute(g, 8, "color0"), glm::vec4(0, 0, 1, 1));
+  EXPECT_EQ(read_attribute(g, 12, "color0"), glm::vec4(1));  // unused: opaque white
   const GeoBuffer f = build_sprites(m, sized(1, SpriteSource::faces)).at(0);
   ASSERT_EQ(f.vertex_count, 8u);
-  EXPECT_NEAR(glm::distance(read(f, 0, "color0"), glm::vec4(1.0f / 3, 1.0f / 3, 1.0f / 3, 1)), 0,
-              1e-6f);
-  EXPECT_EQ(read(f, 4, "color0"), glm::vec4(0));
+  EXPECT_NEAR(
+      glm::distance(read_attribute(f, 0, "color0"), glm::vec4(1.0f / 3, 1.0f / 3, 1.0f / 3, 1)), 0,
+      1e-6f);
+  EXPECT_EQ(read_attribute(f, 4, "color0"), glm::vec4(0));
 }
 
 TEST(ProgramSprites, IndexWidthSwitchesAbove65535Vertices) {
