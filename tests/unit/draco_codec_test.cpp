@@ -23,11 +23,16 @@
 #include "packer/pack_builder.h"
 #include "packer/pack_records.h"
 #include "packer/program_static.h"
+#include "support/pack_editing.h"
 
 namespace kiln {
 namespace {
 
-using Bytes = std::vector<uint8_t>;
+using test::Bytes;
+using test::entry;
+using test::put_u64;
+using test::reseal_all;
+using test::u64_at;
 
 std::string error_of(const std::function<void()>& f) {
   try {
@@ -36,29 +41,6 @@ std::string error_of(const std::function<void()>& f) {
     return e.what();
   }
   return "(no PackError)";
-}
-
-void put_u64(Bytes& b, size_t at, uint64_t v) {
-  for (int i = 0; i < 8; ++i) b[at + i] = uint8_t(v >> (8 * i));
-}
-uint64_t u64_at(const Bytes& b, size_t at) {
-  uint64_t v = 0;
-  for (int i = 7; i >= 0; --i) v = v << 8 | b[at + i];
-  return v;
-}
-size_t entry(size_t i) {
-  return kPackHeaderSize + i * kPackTocEntrySize;
-}
-
-// Recomputes every checksum after a deliberate edit, as a hostile writer would.
-void reseal(Bytes& b) {
-  uint32_t count = uint32_t(b[16]) | uint32_t(b[17]) << 8;
-  for (uint32_t i = 0; i < count; ++i) {
-    uint64_t off = u64_at(b, entry(i) + 72), size = u64_at(b, entry(i) + 80);
-    put_u64(b, entry(i) + 96, XXH3_64bits(b.data() + off, size));
-  }
-  put_u64(b, 40, XXH3_64bits(b.data() + kPackHeaderSize, count * kPackTocEntrySize));
-  put_u64(b, 56, XXH3_64bits(b.data(), 56));
 }
 
 ProgramOptions float_layout() {
@@ -219,7 +201,7 @@ TEST(DracoCodec, RejectsTruncatedAndCorruptedPayloads) {
   for (uint64_t keep : {size - 1, size - 17, size / 2, uint64_t(descriptors + 3)}) {
     Bytes b = pack;
     put_u64(b, entry(0) + 80, keep);
-    reseal(b);
+    reseal_all(b);
     PackReader r(b);
     const std::string e = error_of([&] { r.decode(0); });
     EXPECT_NE(e.find("chunk 0 'geo': draco: "), std::string::npos) << keep << ": " << e;
@@ -237,7 +219,7 @@ TEST(DracoCodec, RejectsTruncatedAndCorruptedPayloads) {
     for (uint8_t flip : {uint8_t(0xff), uint8_t(0x10)}) {
       Bytes b = pack;
       b[at] ^= flip;
-      reseal(b);
+      reseal_all(b);
       PackReader r(b);
       ++tried;
       try {

@@ -22,11 +22,18 @@
 #include "packer/pack_builder.h"
 #include "packer/pack_records.h"
 #include "packer/program_static.h"
+#include "support/pack_editing.h"
 
 namespace kiln {
 namespace {
 
-using Bytes = std::vector<uint8_t>;
+using test::Bytes;
+using test::entry;
+using test::put_u32;
+using test::put_u64;
+using test::reseal_all;
+using test::u32_at;
+using test::u64_at;
 
 const Codec kCodecs[] = {Codec::None, Codec::Zstd, Codec::MeshoptVertexIndex, Codec::MeshoptZstd};
 
@@ -37,37 +44,6 @@ std::string error_of(const std::function<void()>& f) {
     return e.what();
   }
   return "(no PackError)";
-}
-
-void put_u32(Bytes& b, size_t at, uint32_t v) {
-  for (int i = 0; i < 4; ++i) b[at + i] = uint8_t(v >> (8 * i));
-}
-void put_u64(Bytes& b, size_t at, uint64_t v) {
-  for (int i = 0; i < 8; ++i) b[at + i] = uint8_t(v >> (8 * i));
-}
-uint32_t u32_at(const Bytes& b, size_t at) {
-  return uint32_t(b[at]) | uint32_t(b[at + 1]) << 8 | uint32_t(b[at + 2]) << 16 |
-         uint32_t(b[at + 3]) << 24;
-}
-uint64_t u64_at(const Bytes& b, size_t at) {
-  uint64_t v = 0;
-  for (int i = 7; i >= 0; --i) v = v << 8 | b[at + i];
-  return v;
-}
-size_t entry(size_t i) {
-  return kPackHeaderSize + i * kPackTocEntrySize;
-}
-
-// Recomputes every chunk, TOC and header checksum after a deliberate edit, as
-// a hostile writer would, so that the codec checks are what is tested.
-void reseal(Bytes& b) {
-  uint32_t count = uint32_t(b[16]) | uint32_t(b[17]) << 8;
-  for (uint32_t i = 0; i < count; ++i) {
-    uint64_t off = u64_at(b, entry(i) + 72), size = u64_at(b, entry(i) + 80);
-    put_u64(b, entry(i) + 96, XXH3_64bits(b.data() + off, size));
-  }
-  put_u64(b, 40, XXH3_64bits(b.data() + kPackHeaderSize, count * kPackTocEntrySize));
-  put_u64(b, 56, XXH3_64bits(b.data(), 56));
 }
 
 // A (n + 1) x (n + 1) vertex grid with a smooth bump, per-corner analytic
@@ -195,7 +171,7 @@ TEST(GeoBufferCodec, RejectsTruncatedMeshoptPayloads) {
     Bytes pack = build_pack({{"geo/dyn/0", ChunkKind::GeoBuffer, codec, raw}});
     ASSERT_EQ(PackReader{std::span<const uint8_t>(pack)}.chunk(0).codec, codec);
     put_u64(pack, entry(0) + 80, u64_at(pack, entry(0) + 80) - 5);
-    reseal(pack);
+    reseal_all(pack);
     PackReader r{std::span<const uint8_t>(pack)};
     const std::string e = error_of([&] { r.decode(0); });
     EXPECT_EQ(e.find("chunk 0 'geo/dyn/0': "), 0u) << e;
@@ -249,12 +225,12 @@ TEST(GeoBufferCodec, RejectsCorruptedMeshoptPayloads) {
                            {"geo/dyn/0", ChunkKind::GeoBuffer, Codec::MeshoptVertexIndex, raw}});
   pack[size_t(u64_at(pack, entry(1) + 72)) + data] ^= 0xff;
   EXPECT_THROW(PackReader{std::span<const uint8_t>(pack)}.decode(1), PackError);  // checksum
-  reseal(pack);
+  reseal_all(pack);
   const std::string e = error_of([&] { PackReader{std::span<const uint8_t>(pack)}.decode(1); });
   EXPECT_NE(e.find("chunk 1 'geo/dyn/0': meshopt: vertex section"), std::string::npos) << e;
   // Meshopt codecs are refused on chunks that are not GeoBuffers.
   put_u32(pack, entry(0) + 68, 2);
-  reseal(pack);
+  reseal_all(pack);
   EXPECT_NE(error_of([&] { PackReader{std::span<const uint8_t>(pack)}; }).find("not a GeoBuffer"),
             std::string::npos);
   EXPECT_THROW(build_pack({{"meta", ChunkKind::Meta, Codec::MeshoptZstd, {'{', '}'}}}), PackError);

@@ -20,11 +20,17 @@
 #include "formats/pack/pack_reader.h"
 #include "formats/pack/pack_writer.h"
 #include "packer/pack_records.h"
+#include "support/pack_editing.h"
 
 namespace kiln {
 namespace {
 
-using Bytes = std::vector<uint8_t>;
+using test::Bytes;
+using test::entry;
+using test::put_u32;
+using test::put_u64;
+using test::reseal;
+using test::u64_at;
 
 Bytes text_bytes(const std::string& s) {
   return Bytes(s.begin(), s.end());
@@ -56,35 +62,6 @@ std::vector<PackChunkInput> sample_chunks() {
       {"geo/big/0", ChunkKind::GeoBuffer, Codec::Zstd, repetitive_bytes(300000)},
       {"geo/raw/0", ChunkKind::GeoBuffer, Codec::None, repetitive_bytes(1000)},
   };
-}
-
-uint64_t u64_at(const Bytes& b, size_t at) {
-  uint64_t v = 0;
-  for (int i = 7; i >= 0; --i) v = v << 8 | b[at + i];
-  return v;
-}
-void put_u32(Bytes& b, size_t at, uint32_t v) {
-  for (int i = 0; i < 4; ++i) b[at + i] = uint8_t(v >> (8 * i));
-}
-void put_u64(Bytes& b, size_t at, uint64_t v) {
-  for (int i = 0; i < 8; ++i) b[at + i] = uint8_t(v >> (8 * i));
-}
-
-// Offset of TOC entry i (the writer puts the TOC right after the header).
-size_t entry(size_t i) {
-  return kPackHeaderSize + i * kPackTocEntrySize;
-}
-
-// Recomputes the TOC and header checksums after a deliberate edit, the way a
-// hostile writer would, so the reader's structural checks are what is tested.
-void reseal(Bytes& b) {
-  uint32_t count =
-      uint32_t(b[16]) | uint32_t(b[17]) << 8 | uint32_t(b[18]) << 16 | uint32_t(b[19]) << 24;
-  uint64_t toc = u64_at(b, 24);
-  uint64_t toc_size = uint64_t(count) * kPackTocEntrySize;
-  if (toc <= b.size() && toc_size <= b.size() - toc)  // else there is no TOC to seal
-    put_u64(b, 40, XXH3_64bits(b.data() + toc, size_t(toc_size)));
-  put_u64(b, 56, XXH3_64bits(b.data(), 56));
 }
 
 // Expects constructing a reader over `b` to throw a PackError containing `what`.
