@@ -5,6 +5,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <string>
 #include <vector>
 
 #include <xxhash.h>
@@ -56,6 +58,16 @@ inline void reseal_all(Bytes& b) {
       put_u64(b, entry(i) + 96, XXH3_64bits(b.data() + off, size));
   }
   reseal(b);
+}
+
+// What f throws as a PackError, or "(no PackError)" when it does not.
+inline std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const PackError& e) {
+    return e.what();
+  }
+  return "(no PackError)";
 }
 
 }  // namespace kiln::test

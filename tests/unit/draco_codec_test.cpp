@@ -30,18 +30,10 @@ namespace {
 
 using test::Bytes;
 using test::entry;
+using test::error_of;
 using test::put_u64;
 using test::reseal_all;
 using test::u64_at;
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const PackError& e) {
-    return e.what();
-  }
-  return "(no PackError)";
-}
 
 ProgramOptions float_layout() {
   ProgramOptions o;

@@ -29,6 +29,7 @@ namespace {
 
 using test::Bytes;
 using test::entry;
+using test::error_of;
 using test::put_u32;
 using test::put_u64;
 using test::reseal_all;
@@ -36,15 +37,6 @@ using test::u32_at;
 using test::u64_at;
 
 const Codec kCodecs[] = {Codec::None, Codec::Zstd, Codec::MeshoptVertexIndex, Codec::MeshoptZstd};
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const PackError& e) {
-    return e.what();
-  }
-  return "(no PackError)";
-}
 
 // A (n + 1) x (n + 1) vertex grid with a smooth bump, per-corner analytic
 // normals and UVs over [0, 1].

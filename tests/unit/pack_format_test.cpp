@@ -27,6 +27,7 @@ namespace {
 
 using test::Bytes;
 using test::entry;
+using test::error_of;
 using test::put_u32;
 using test::put_u64;
 using test::reseal;
@@ -72,15 +73,6 @@ void expect_rejected(const Bytes& b, const std::string& what) {
   } catch (const PackError& e) {
     EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
   }
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const PackError& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 TEST(PackFormat, RoundTrip) {
