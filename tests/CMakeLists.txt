@@ -72,6 +72,38 @@ gtest_discover_tests(kiln_e2e_tests DISCOVERY_TIMEOUT 120)
 endif()
 
 
+# Previews of every sample project (assets/lib is an include library) as users
+# get them: previews/<variant>/<project>/ holds one bake and its report.json.
+# plain also writes .gltf files; draco and quantized use the preview options.
+# The validator and browser tests read them (fixture `previews`).
+file(GLOB KILN_SAMPLE_PROJECTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/assets/*/*.kiln.json)
+list(FILTER KILN_SAMPLE_PROJECTS EXCLUDE REGEX "/assets/lib/")
+set(KILN_PREVIEWS ${CMAKE_CURRENT_BINARY_DIR}/previews)
+add_test(NAME previews_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${KILN_PREVIEWS})
+set_tests_properties(previews_clean PROPERTIES FIXTURES_SETUP previews_clean)
+foreach(variant plain draco quantized)
+  if(variant STREQUAL "plain")
+    set(flags --gltf)
+  elseif(variant STREQUAL "draco")
+    set(flags --preview-draco)
+  else()
+    set(flags --preview-quantize)
+  endif()
+  foreach(project ${KILN_SAMPLE_PROJECTS})
+    get_filename_component(name ${project} NAME)
+    string(REPLACE ".kiln.json" "" name ${name})
+    set(dir ${KILN_PREVIEWS}/${variant}/${name})
+    add_test(NAME previews_bake_${variant}_${name}
+      COMMAND $<TARGET_FILE:kiln> bake ${project} -q -o ${dir} --report ${dir}/report.json ${flags})
+    set_tests_properties(previews_bake_${variant}_${name} PROPERTIES
+      FIXTURES_SETUP previews FIXTURES_REQUIRED previews_clean)
+  endforeach()
+endforeach()
+# Every preview of every variant: no error and no warning from the Khronos validator.
+add_test(NAME gltf_validator_previews
+  COMMAND ${KILN_NODE_EXECUTABLE} ${KILN_VALIDATE_GLTF} --no-warnings ${KILN_PREVIEWS})
+set_tests_properties(gltf_validator_previews PROPERTIES FIXTURES_REQUIRED previews TIMEOUT 300)
+
 # A missing dependency stops the configure step naming the Debian package.
 add_test(NAME cmake_names_missing_debian_package
   COMMAND ${CMAKE_COMMAND} -S ${PROJECT_SOURCE_DIR} -B ${CMAKE_CURRENT_BINARY_DIR}/missing-dep-config

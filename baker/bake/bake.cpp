@@ -10,12 +10,11 @@
 #include "baker/bake/export_options.h"
 #include "baker/bake/preview.h"
 #include "baker/graph/evaluator.h"
-#include "formats/gltf/glb_writer.h"
+#include "formats/gltf/gltf_writer.h"
 #include "formats/image/png.h"
 #include "formats/io/atomic_file.h"
 #include "formats/pack/pack_writer.h"
 #include "packer/pack_builder.h"
-#include "packer/program_static.h"
 #include "packer/programs.h"
 
 namespace kiln {
@@ -28,10 +27,13 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+constexpr size_t kPackFile = SIZE_MAX;
+constexpr size_t kSceneFile = SIZE_MAX - 1;
+
 struct OutputFile {
   fs::path path;
   std::vector<uint8_t> bytes;
-  size_t export_index = SIZE_MAX;  // SIZE_MAX: the pack
+  size_t export_index = kPackFile;  // or kSceneFile, else the export's index
 };
 
 // Everything one export turns into, computed before anything is written.
@@ -39,8 +41,50 @@ struct ExportOutput {
   PackMeshExport mesh;
   PackTextureExport texture;
   bool is_mesh = false;
-  std::vector<uint8_t> file_bytes;  // .glb or .png
+  PreviewSource preview;
+  PreviewBounds bounds;
+  std::vector<GltfFile> files;  // .glb (and .gltf files) or .png, named relative to out_dir
 };
+
+PreviewBounds bounds_of(const PreviewBuilder& b) {
+  PreviewBounds out;
+  out.valid = b.bounds_min().x <= b.bounds_max().x;
+  if (out.valid) {
+    out.min = b.bounds_min();
+    out.max = b.bounds_max();
+  }
+  return out;
+}
+
+// The preview files of a document named `stem`: the .glb, then with
+// gltf_files the .gltf and the files it references.
+std::vector<GltfFile> preview_files(const GltfDocument& doc, const std::string& stem,
+                                    const BakeOptions& opts) {
+  std::vector<GltfFile> files;
+  files.push_back({stem + ".glb", build_glb(doc, opts.preview)});
+  if (opts.gltf_files)
+    for (GltfFile& f : build_gltf(doc, stem, opts.preview)) files.push_back(std::move(f));
+  return files;
+}
+
+// PNGs of every texture the mesh exports' materials use, encoded once for the
+// exports' previews and the scene; each texture is encoded by one task.
+PreviewImages encode_preview_images(const std::vector<const Material*>& materials) {
+  std::map<Hash128, const Texture*> unique;
+  for (const Material* m : materials)
+    for (const MaterialTexture* t :
+         {&m->base_color, &m->metallic_roughness, &m->normal, &m->occlusion, &m->emissive})
+      if (*t) unique.emplace(t->hash, t->texture.get());
+  std::vector<std::pair<Hash128, const Texture*>> list(unique.begin(), unique.end());
+  std::vector<std::vector<uint8_t>> pngs(list.size());
+  tbb::parallel_for(size_t(0), list.size(), [&](size_t i) {
+    const Texture& t = *list[i].second;
+    pngs[i] = encode_png_rgba8(t.rgba.data(), t.width, t.height);
+  });
+  PreviewImages images;
+  for (size_t i = 0; i < list.size(); ++i) images.emplace(list[i].first, std::move(pngs[i]));
+  return images;
+}
 
 }  // namespace
 
@@ -120,12 +164,21 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
 
   auto value_of = [&](size_t node) -> const Value& { return result.roots[root_index.at(node)]; };
 
+  int threads = opts.threads > 0 ? opts.threads : tbb::this_task_arena::max_concurrency();
+  tbb::task_arena arena(threads);
+
+  std::vector<const Material*> preview_materials;
+  for (const ResolvedExport& x : graph.exports)
+    if (!x.decl.mesh.empty())
+      for (size_t m : x.materials)
+        preview_materials.push_back(std::get<std::shared_ptr<Material>>(value_of(m)).get());
+  PreviewImages images;
+  arena.execute([&] { images = encode_preview_images(preview_materials); });
+
   // Export processing is independent per export; each writes only its own
   // slot, so the outputs do not depend on the thread count.
   std::vector<ExportOutput> outputs(graph.exports.size());
   std::vector<std::string> errors(graph.exports.size());
-  int threads = opts.threads > 0 ? opts.threads : tbb::this_task_arena::max_concurrency();
-  tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::parallel_for(size_t(0), graph.exports.size(), [&](size_t i) {
       const ResolvedExport& x = graph.exports[i];
@@ -141,16 +194,23 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
           out.mesh.geobuffers = build_program(mesh, options.program);
           for (size_t m : x.materials)
             out.mesh.materials.push_back(std::get<std::shared_ptr<Material>>(value_of(m)).get());
-          // The preview shows the mesh's surface in float32 whatever the
-          // program and storage, as the pack's default static GeoBuffers.
-          const bool float_static = x.decl.program == "static" && x.decl.vertex.is_null();
-          out.file_bytes = build_glb(
-              preview_scene(x.decl.name, float_static ? out.mesh.geobuffers : build_static(mesh),
-                            out.mesh.materials));
+          const GraphNode& node = graph.nodes[x.node];
+          out.preview = {x.decl.name,
+                         x.decl.program,
+                         node.id,
+                         node.hash.hex(),
+                         &out.mesh.geobuffers,
+                         out.mesh.materials,
+                         !mesh.corner_tangent.empty()};
+          PreviewBuilder preview(x.decl.name, images);
+          preview.add(out.preview);
+          out.bounds = bounds_of(preview);
+          out.files = preview_files(preview.document(), x.decl.name, opts);
         } else {
           const Texture& tex = *std::get<std::shared_ptr<Texture>>(value_of(x.node));
           out.texture = {x.decl.name, &tex, graph.nodes[x.node].hash};
-          out.file_bytes = encode_png_rgba8(tex.rgba.data(), tex.width, tex.height);
+          out.files.push_back(
+              {x.decl.name + ".png", encode_png_rgba8(tex.rgba.data(), tex.width, tex.height)});
         }
       } catch (const std::exception& e) {
         errors[i] = e.what();
@@ -181,39 +241,75 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
   }
   if (diags.has_errors()) return report;
 
+  // The scene: every mesh export as a node, in export order.
+  std::vector<OutputFile> files;
+  PreviewBuilder scene(project.name, images);
+  bool any_mesh = false;
+  for (const ExportOutput& out : outputs)
+    if (out.is_mesh) {
+      scene.add(out.preview);
+      any_mesh = true;
+    }
+  if (any_mesh) {
+    try {
+      for (GltfFile& f : preview_files(scene.document(), project.name + ".scene", opts))
+        files.push_back({opts.out_dir / f.name, std::move(f.bytes), kSceneFile});
+    } catch (const std::exception& e) {
+      diags.error(*project.docs[0], "/name", "",
+                  fmt::format("scene {}.scene.glb: {}", project.name, e.what()));
+      return report;
+    }
+  }
+
   std::vector<PackMeshExport> meshes;
   std::vector<PackTextureExport> textures;
-  std::vector<OutputFile> files;
   for (size_t i = 0; i < outputs.size(); ++i) {
     ExportOutput& out = outputs[i];
-    const std::string& name = graph.exports[i].decl.name;
-    files.push_back(
-        {opts.out_dir / (name + (out.is_mesh ? ".glb" : ".png")), std::move(out.file_bytes), i});
+    for (GltfFile& f : out.files) files.push_back({opts.out_dir / f.name, std::move(f.bytes), i});
     if (out.is_mesh)
       meshes.push_back(std::move(out.mesh));
     else
       textures.push_back(out.texture);
   }
   files.push_back({opts.out_dir / (project.name + ".kpack"),
-                   build_pack(assemble_pack(project.name, meshes, textures)), SIZE_MAX});
+                   build_pack(assemble_pack(project.name, meshes, textures)), kPackFile});
+
+  // An export's preview files, the scene's and the pack must not share a
+  // name: one would silently replace the other.
+  const JsonDocument& root_doc = *project.docs[0];
+  auto pointer_of = [&](size_t owner) {
+    return owner < graph.exports.size() ? graph.exports[owner].decl.pointer : std::string("/name");
+  };
+  std::map<fs::path, size_t> owner_of;
+  for (const OutputFile& f : files) {
+    auto [it, inserted] = owner_of.emplace(f.path.filename(), f.export_index);
+    if (!inserted)
+      diags.error(root_doc, pointer_of(f.export_index), "",
+                  fmt::format("{} would be written twice in one bake (also by {}); rename one",
+                              f.path.filename().string(),
+                              it->second < graph.exports.size()
+                                  ? "export '" + graph.exports[it->second].decl.name + "'"
+                                  : "the project's pack or scene"));
+  }
+  if (diags.has_errors()) return report;
 
   // Two projects of one run writing the same file would silently lose one.
-  const JsonDocument& root_doc = *project.docs[0];
   for (const OutputFile& f : files) {
     fs::path key = fs::absolute(f.path).lexically_normal();
     if (opts.claimed_paths && opts.claimed_paths->count(key)) {
-      std::string ptr =
-          f.export_index == SIZE_MAX ? "/name" : graph.exports[f.export_index].decl.pointer;
       diags.error(
-          root_doc, ptr, "",
+          root_doc, pointer_of(f.export_index), "",
           fmt::format("{} is already written by another project of this run", f.path.string()));
     }
   }
   if (diags.has_errors()) return report;
 
   report.exports.resize(graph.exports.size());
-  for (size_t i = 0; i < graph.exports.size(); ++i)
+  for (size_t i = 0; i < graph.exports.size(); ++i) {
     report.exports[i].name = graph.exports[i].decl.name;
+    report.exports[i].bounds = outputs[i].bounds;
+  }
+  report.scene_bounds = bounds_of(scene);
   for (const OutputFile& f : files) {
     try {
       write_file_atomic(f.path, f.bytes);
@@ -223,8 +319,10 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     }
     if (opts.claimed_paths) opts.claimed_paths->insert(fs::absolute(f.path).lexically_normal());
     FileReport fr{f.path, f.bytes.size()};
-    if (f.export_index == SIZE_MAX)
+    if (f.export_index == kPackFile)
       report.pack = fr;
+    else if (f.export_index == kSceneFile)
+      report.scene.push_back(fr);
     else
       report.exports[f.export_index].files.push_back(fr);
   }
@@ -232,6 +330,14 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
   report.ms = ms_since(t0);
   return report;
 }
+
+namespace {
+
+nlohmann::json bounds_json(const PreviewBounds& b) {
+  return {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}};
+}
+
+}  // namespace
 
 nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_ms) {
   using nlohmann::json;
@@ -258,6 +364,7 @@ nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_
       for (const FileReport& f : e.files)
         files.push_back({{"path", f.path.string()}, {"bytes", f.bytes}});
       json j{{"name", e.name}, {"files", files}, {"project", r.project}};
+      if (e.bounds.valid) j["bounds"] = bounds_json(e.bounds);
       exports.push_back(j);
       all_exports.push_back(j);
     }
@@ -266,6 +373,13 @@ nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_
             {"ms", r.ms},        {"peak_bytes", r.peak_bytes}, {"ops", ops},
             {"exports", exports}};
     if (r.ok) pj["pack"] = {{"path", r.pack.path.string()}, {"bytes", r.pack.bytes}};
+    if (r.ok && !r.scene.empty()) {
+      json files = json::array();
+      for (const FileReport& f : r.scene)
+        files.push_back({{"path", f.path.string()}, {"bytes", f.bytes}});
+      pj["scene"] = {{"path", r.scene.front().path.string()}, {"files", files}};
+      if (r.scene_bounds.valid) pj["scene"]["bounds"] = bounds_json(r.scene_bounds);
+    }
     projects.push_back(pj);
   }
   return {{"kiln_report", 1},   {"ops", all_ops}, {"exports", all_exports},

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "baker/graph/graph.h"
+#include "formats/gltf/gltf_writer.h"
 #include "formats/project/diagnostics.h"
 
 namespace kiln {
@@ -33,6 +34,10 @@ struct BakeOptions {
   // Output paths already written by earlier projects of the same run; a
   // second project writing one of them is an error instead of an overwrite.
   std::set<std::filesystem::path>* claimed_paths = nullptr;
+  // Previews: Draco or quantisation (formats/gltf/gltf_writer.h), and
+  // whether `.gltf` files (with `.bin` and PNGs) are written beside the `.glb`.
+  GltfWriteOptions preview;
+  bool gltf_files = false;
 };
 
 struct OpReport {
@@ -49,9 +54,17 @@ struct FileReport {
   uint64_t bytes = 0;
 };
 
+// Bounds of a preview's positions, as a viewer places them.
+struct PreviewBounds {
+  bool valid = false;  // false: no geometry
+  glm::vec3 min{0.0f};
+  glm::vec3 max{0.0f};
+};
+
 struct ExportReport {
   std::string name;
   std::vector<FileReport> files;
+  PreviewBounds bounds;  // mesh exports
 };
 
 struct BakeReport {
@@ -61,6 +74,9 @@ struct BakeReport {
   std::vector<OpReport> ops;  // ops that ran, in dependency order
   std::vector<ExportReport> exports;
   FileReport pack;
+  std::vector<FileReport>
+      scene;  // <project>.scene.glb (and .gltf files); empty without mesh exports
+  PreviewBounds scene_bounds;
   size_t peak_bytes = 0;
   double ms = 0.0;
 };
@@ -71,8 +87,10 @@ bool check_project(const std::filesystem::path& project, Diagnostics& diags,
                    Graph* graph = nullptr);
 
 // Bakes one project into opts.out_dir: `<name>.kpack`, one `<export>.glb` per
-// mesh export and one `<export>.png` per texture export. Nothing is written
-// unless the whole bake succeeds.
+// mesh export, `<name>.scene.glb` with every mesh export when there is one,
+// and one `<export>.png` per texture export (with opts.gltf_files also
+// `.gltf`, `.bin` and PNG files per preview). Nothing is written unless the
+// whole bake succeeds, and two outputs of one name are an error.
 BakeReport bake_project(const std::filesystem::path& project, const BakeOptions& opts,
                         Diagnostics& diags);
 

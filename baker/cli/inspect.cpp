@@ -218,9 +218,10 @@ void print_pack_text(const json& s) {
 void print_glb_text(const std::string& path, const json& s) {
   fmt::print(
       "{}: glTF binary, {} bytes, {} mesh(es), {} primitive(s), {} vertices, {} triangles, "
-      "{} material(s), {} image(s)\n",
+      "{} lines, {} material(s), {} image(s)\n",
       path, s.value("bytes", 0), s.value("meshes", 0), s.value("primitives", 0),
-      s.value("vertices", 0), s.value("triangles", 0), s["materials"].size(), s.value("images", 0));
+      s.value("vertices", 0), s.value("triangles", 0), s.value("lines", 0), s["materials"].size(),
+      s.value("images", 0));
 }
 
 }  // namespace

@@ -53,6 +53,9 @@ struct BakeArgs {
   std::string report;
   bool quiet = false;
   bool verbose = false;
+  bool gltf = false;
+  bool preview_draco = false;
+  bool preview_quantize = false;
 };
 
 int run_bake(const BakeArgs& a) {
@@ -67,6 +70,9 @@ int run_bake(const BakeArgs& a) {
     o.out_dir = a.out_dir;
     o.threads = a.threads;
     o.claimed_paths = &claimed;
+    o.gltf_files = a.gltf;
+    o.preview.draco = a.preview_draco;
+    o.preview.quantize = a.preview_quantize;
     o.on_progress = [&](const BakeProgress& e) { progress.on_event(e); };
     if (v == Verbosity::Verbose) fmt::print(stderr, "kiln: baking {}\n", p);
     Diagnostics d;
@@ -76,6 +82,7 @@ int run_bake(const BakeArgs& a) {
     print_diagnostics(d);
     size_t files = r.ok ? 1 : 0;
     for (const ExportReport& e : r.exports) files += e.files.size();
+    if (r.ok) files += r.scene.size();
     if (r.ok) {
       if (v != Verbosity::Quiet)
         fmt::print(stderr, "kiln: baked {} ({}): {} op{} run, {} file{} in {}, {:.0f} ms\n",
@@ -130,7 +137,7 @@ int main(int argc, char** argv) {
 
   BakeArgs bake;
   CLI::App* bake_cmd = app.add_subcommand(
-      "bake", "Bake projects into DIR: <name>.kpack, <export>.glb, <export>.png");
+      "bake", "Bake projects into DIR: <name>.kpack, <export>.glb, <name>.scene.glb, <export>.png");
   bake_cmd->add_option("projects", bake.projects, "Project files (*.kiln.json)")->required();
   bake_cmd->add_option("-o,--out", bake.out_dir, "Output directory")->capture_default_str();
   bake_cmd->add_option("-j,--jobs", bake.threads, "Worker threads (default: all cores)")
@@ -139,6 +146,12 @@ int main(int argc, char** argv) {
                        "Write a JSON report of ops, files, times and memory");
   auto* quiet = bake_cmd->add_flag("-q,--quiet", bake.quiet, "Print only errors and warnings");
   bake_cmd->add_flag("-v,--verbose", bake.verbose, "Print one line per op")->excludes(quiet);
+  bake_cmd->add_flag("--gltf", bake.gltf,
+                     "Also write each preview as .gltf with its .bin and PNG files");
+  bake_cmd->add_flag("--preview-draco", bake.preview_draco,
+                     "Compress preview triangles with KHR_draco_mesh_compression");
+  bake_cmd->add_flag("--preview-quantize", bake.preview_quantize,
+                     "Store preview attributes as integers (KHR_mesh_quantization)");
 
   std::vector<std::string> check_projects;
   CLI::App* check_cmd =

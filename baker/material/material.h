@@ -28,6 +28,11 @@ struct Material {
   float normal_scale = 1.0f;
   float occlusion_strength = 1.0f;
   bool double_sided = false;
+  // How alpha applies, as glTF's alphaMode. Auto is blend when the base
+  // colour factor's or texture's alpha is ever below 1, else opaque.
+  enum class AlphaMode { auto_, opaque, mask, blend };
+  AlphaMode alpha_mode = AlphaMode::auto_;
+  float alpha_cutoff = 0.5f;  // mask only: alpha below it is cut away
 
   MaterialTexture base_color;          // sRGB colour
   MaterialTexture metallic_roughness;  // linear: G roughness, B metallic (glTF)
@@ -37,5 +42,13 @@ struct Material {
 
   size_t bytes() const { return sizeof(Material); }
 };
+
+// The alpha mode with auto resolved: blend when the base colour factor's
+// alpha or any base colour texel's alpha (at 8 bits, as previews store it)
+// is below 1, else opaque.
+Material::AlphaMode resolved_alpha_mode(const Material& m);
+
+// glTF's name of a resolved mode: "OPAQUE", "MASK" or "BLEND".
+const char* alpha_mode_name(Material::AlphaMode mode);
 
 }  // namespace kiln

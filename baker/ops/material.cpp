@@ -25,6 +25,12 @@ Value run_material(OpContext& ctx) {
   m->normal_scale = ctx.param_float("normal_scale");
   m->occlusion_strength = ctx.param_float("occlusion_strength");
   m->double_sided = ctx.param_bool("double_sided");
+  const std::string alpha = ctx.param_string("alpha_mode");
+  m->alpha_mode = alpha == "opaque"  ? Material::AlphaMode::opaque
+                  : alpha == "mask"  ? Material::AlphaMode::mask
+                  : alpha == "blend" ? Material::AlphaMode::blend
+                                     : Material::AlphaMode::auto_;
+  m->alpha_cutoff = ctx.param_float("alpha_cutoff");
   m->base_color = texture_slot(ctx, "base_color");
   m->metallic_roughness = texture_slot(ctx, "metallic_roughness");
   m->normal = texture_slot(ctx, "normal");
@@ -42,7 +48,7 @@ InputSpec optional_texture(const char* name) {
 OpSpec material_spec() {
   OpSpec s;
   s.name = "material";
-  s.version = 1;
+  s.version = 2;
   s.doc = "A glTF metallic-roughness material; every texture is optional.";
   s.inputs = {optional_texture("base_color"), optional_texture("metallic_roughness"),
               optional_texture("normal"), optional_texture("occlusion"),
@@ -58,6 +64,10 @@ OpSpec material_spec() {
       ParamSpec::Real("normal_scale", 1.0, 0.0, 10.0, "Strength of the normal map's X and Y."),
       ParamSpec::Real("occlusion_strength", 1.0, 0.0, 1.0, "How much the occlusion map applies."),
       ParamSpec::Boolean("double_sided", false, "Render back faces too (no culling)."),
+      ParamSpec::Choice("alpha_mode", {"auto", "opaque", "mask", "blend"}, "auto",
+                        "glTF alphaMode; auto is blend when the base colour's alpha is ever "
+                        "below 1, else opaque."),
+      ParamSpec::Real("alpha_cutoff", 0.5, 0.0, 1.0, "Mask mode: alpha below this is cut away."),
   };
   s.run = run_material;
   return s;

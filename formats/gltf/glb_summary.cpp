@@ -30,7 +30,7 @@ nlohmann::json summarize_glb(const std::vector<uint8_t>& bytes) {
                                         static_cast<unsigned int>(bytes.size()));
   if (!ok) throw std::runtime_error("GLB: " + (err.empty() ? std::string("cannot parse") : err));
 
-  uint64_t primitives = 0, vertices = 0, triangles = 0;
+  uint64_t primitives = 0, vertices = 0, triangles = 0, lines = 0;
   for (const tinygltf::Mesh& mesh : model.meshes) {
     for (const tinygltf::Primitive& prim : mesh.primitives) {
       ++primitives;
@@ -40,12 +40,12 @@ nlohmann::json summarize_glb(const std::vector<uint8_t>& bytes) {
           size_t(pos->second) < model.accessors.size())
         count = model.accessors[size_t(pos->second)].count;
       vertices += count;
-      // mode -1 is tinygltf's "absent", which glTF defines as triangles.
-      if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;
+      uint64_t elements = count;  // indices, or vertices when there are none
       if (prim.indices >= 0 && size_t(prim.indices) < model.accessors.size())
-        triangles += model.accessors[size_t(prim.indices)].count / 3;
-      else if (prim.indices < 0)
-        triangles += count / 3;
+        elements = model.accessors[size_t(prim.indices)].count;
+      // mode -1 is tinygltf's "absent", which glTF defines as triangles.
+      if (prim.mode == TINYGLTF_MODE_TRIANGLES || prim.mode == -1) triangles += elements / 3;
+      if (prim.mode == TINYGLTF_MODE_LINE) lines += elements / 2;
     }
   }
   nlohmann::json materials = nlohmann::json::array();
@@ -55,6 +55,7 @@ nlohmann::json summarize_glb(const std::vector<uint8_t>& bytes) {
           {"primitives", primitives},
           {"vertices", vertices},
           {"triangles", triangles},
+          {"lines", lines},
           {"materials", std::move(materials)},
           {"images", model.images.size()},
           {"bytes", bytes.size()},

@@ -10,7 +10,8 @@ namespace kiln {
 
 // Parses binary glTF bytes and counts what they hold:
 //   {"meshes", "primitives", "vertices" (POSITION counts summed over
-//    primitives), "triangles" (of triangle-list primitives), "materials"
+//    primitives), "triangles" (of triangle-list primitives), "lines" (of
+//    line-list primitives), "materials"
 //    (names, "" when unnamed), "images", "bytes" (file size), "generator"}.
 // Image payloads are not decoded. Throws std::runtime_error carrying
 // tinygltf's message when the bytes are not a valid GLB.

@@ -1,6 +1,4 @@
 // End-to-end: the real `kiln` binary on real projects, as a user runs it.
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -12,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "support/run_kiln.h"
 #include "support/temp_dir.h"
 
 namespace {
@@ -19,59 +18,17 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-struct RunResult {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-// Runs a command line, capturing stdout and stderr separately.
-RunResult run_command(const std::string& cmd) {
-  static kiln::test::TempDir capture;
-  static int n = 0;
-  fs::path out = capture.path() / ("out" + std::to_string(n));
-  fs::path err = capture.path() / ("err" + std::to_string(n++));
-  int status = std::system((cmd + " >" + quote(out) + " 2>" + quote(err) + " </dev/null").c_str());
-  RunResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
-}
-
-RunResult kiln(const std::vector<std::string>& args) {
-  std::string cmd = quote(KILN_BINARY);
-  for (const auto& a : args) {
-    cmd += ' ';
-    cmd += quote(a);
-  }
-  return run_command(cmd);
-}
+using kiln::test::files_in;
+using kiln::test::kiln;
+using kiln::test::quote;
+using kiln::test::run_command;
+using kiln::test::RunResult;
+using kiln::test::slurp;
 
 std::vector<fs::path> asset_projects() {
   std::vector<fs::path> out;
   for (const auto& e : fs::recursive_directory_iterator(fs::path(KILN_SOURCE_DIR) / "assets"))
     if (e.is_regular_file() && e.path().string().ends_with(".kiln.json")) out.push_back(e.path());
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
-std::vector<fs::path> files_in(const fs::path& dir) {
-  std::vector<fs::path> out;
-  for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path());
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -116,8 +73,8 @@ TEST(Cli, DemoBakeWritesPackPreviewsAndPngs) {
   ASSERT_EQ(r.code, 0) << r.err;
   std::vector<std::string> names;
   for (const fs::path& f : files_in(out.path())) names.push_back(f.filename().string());
-  EXPECT_EQ(names,
-            (std::vector<std::string>{"ball.glb", "demo.kpack", "plinth.glb", "stone_albedo.png"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"ball.glb", "demo.kpack", "demo.scene.glb",
+                                             "plinth.glb", "stone_albedo.png"}));
   EXPECT_TRUE(r.out.empty()) << "bake prints nothing on stdout: " << r.out;
   EXPECT_NE(r.err.find("kiln: baked demo"), std::string::npos) << r.err;
   // Off a terminal: no progress animation.

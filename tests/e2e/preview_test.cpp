@@ -1,0 +1,268 @@
+// End-to-end: the glTF previews `kiln bake` writes, read back from the files.
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support/glb_reading.h"
+#include "support/run_kiln.h"
+#include "support/temp_dir.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using kiln::test::kiln;
+using kiln::test::parse_glb;
+using kiln::test::RunResult;
+using kiln::test::slurp;
+using nlohmann::json;
+
+const fs::path kAssets = fs::path(KILN_SOURCE_DIR) / "assets";
+
+struct Bake {
+  kiln::test::TempDir dir;
+  json report;
+  fs::path out() const { return dir.path() / "out"; }
+  kiln::test::Glb glb(const std::string& name) const {
+    return parse_glb(slurp(out() / (name + ".glb")));
+  }
+  // The report entry of export `name`.
+  const json& export_entry(const std::string& name) const {
+    for (const json& e : report["exports"])
+      if (e["name"] == name) return e;
+    throw std::runtime_error("no export " + name);
+  }
+};
+
+// Bakes `project` with `flags`; fails the test when the bake fails.
+void bake(Bake& b, const fs::path& project, std::vector<std::string> flags = {}) {
+  std::vector<std::string> args = {"bake",
+                                   project.string(),
+                                   "-q",
+                                   "-o",
+                                   b.out().string(),
+                                   "--report",
+                                   (b.dir.path() / "report.json").string()};
+  args.insert(args.end(), flags.begin(), flags.end());
+  RunResult r = kiln(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  b.report = json::parse(slurp(b.dir.path() / "report.json"));
+}
+
+std::map<std::string, std::string> programs_of(const fs::path& project) {
+  std::map<std::string, std::string> out;
+  for (const json& x : json::parse(slurp(project))["exports"])
+    if (x.contains("mesh")) out[x["name"]] = x.value("program", "static");
+  return out;
+}
+
+bool contains(const json& array, const std::string& value) {
+  return array.is_array() && std::find(array.begin(), array.end(), value) != array.end();
+}
+
+TEST(Preview, EveryProgramIsDrawnAsItsProgramMadeIt) {
+  const fs::path project = kAssets / "programs/programs.kiln.json";
+  Bake b;
+  bake(b, project);
+  std::map<std::string, std::string> op_hash;
+  for (const json& op : b.report["ops"]) op_hash[op["id"]] = op["hash"];
+  const auto programs = programs_of(project);
+  ASSERT_EQ(programs.size(), 9u);
+  for (const auto& [name, program] : programs) {
+    SCOPED_TRACE(name);
+    const kiln::test::Glb g = b.glb(name);
+    ASSERT_EQ(g.json["meshes"].size(), 1u);
+    const json& mesh = g.json["meshes"][0];
+    EXPECT_EQ(mesh["name"], name);
+    EXPECT_EQ(g.json["nodes"][0]["name"], name);
+    EXPECT_EQ(mesh["extras"]["program"], program);
+    const std::string op = mesh["extras"]["op"];
+    EXPECT_EQ(mesh["extras"]["op_hash"], op_hash.at(op));
+    const bool lines = program == "thicklines" || program == "outlines" || program == "finns";
+    ASSERT_FALSE(mesh["primitives"].empty());
+    for (const json& p : mesh["primitives"]) {
+      EXPECT_EQ(p.value("mode", 4), lines ? 1 : 4);
+      const json& attrs = p["attributes"];
+      if (lines || program == "shadow") {
+        EXPECT_FALSE(attrs.contains("NORMAL"));
+      } else {
+        EXPECT_TRUE(attrs.contains("NORMAL"));
+      }
+      if (program == "shadow") EXPECT_FALSE(p.contains("material"));
+      const int64_t vertices = g.json["accessors"][attrs["POSITION"].get<int>()]["count"];
+      const int64_t indices = g.json["accessors"][p["indices"].get<int>()]["count"];
+      if (program == "sprites" || program == "trees") {
+        EXPECT_EQ(vertices % 4, 0);
+        EXPECT_EQ(indices, vertices / 4 * 6);  // two triangles per quad
+      }
+      if (lines) EXPECT_EQ(indices % 2, 0);
+    }
+  }
+}
+
+TEST(Preview, ReportBoundsAreThePositionBoundsOfThePreview) {
+  Bake b;
+  bake(b, kAssets / "demo/demo.kiln.json");
+  for (const std::string name : {"ball", "plinth"}) {
+    SCOPED_TRACE(name);
+    const kiln::test::Glb g = b.glb(name);
+    std::vector<double> lo(3, 1e30), hi(3, -1e30);
+    for (const json& p : g.json["meshes"][0]["primitives"]) {
+      const json& a = g.json["accessors"][p["attributes"]["POSITION"].get<int>()];
+      for (int i = 0; i < 3; ++i) {
+        lo[i] = std::min(lo[i], a["min"][i].get<double>());
+        hi[i] = std::max(hi[i], a["max"][i].get<double>());
+      }
+    }
+    const json& bounds = b.export_entry(name)["bounds"];
+    EXPECT_EQ(bounds["min"].get<std::vector<double>>(), lo);
+    EXPECT_EQ(bounds["max"].get<std::vector<double>>(), hi);
+  }
+}
+
+TEST(Preview, SceneHoldsEveryMeshExportAsANode) {
+  Bake b;
+  bake(b, kAssets / "programs/programs.kiln.json");
+  const kiln::test::Glb g = b.glb("programs.scene");
+  std::vector<std::string> nodes, expected;
+  for (const json& n : g.json["nodes"]) nodes.push_back(n["name"]);
+  std::vector<double> lo(3, 1e30), hi(3, -1e30);
+  for (const json& e : b.report["exports"]) {
+    if (!e.contains("bounds")) continue;
+    expected.push_back(e["name"]);
+    for (int i = 0; i < 3; ++i) {
+      lo[i] = std::min(lo[i], e["bounds"]["min"][i].get<double>());
+      hi[i] = std::max(hi[i], e["bounds"]["max"][i].get<double>());
+    }
+  }
+  EXPECT_EQ(nodes, expected);
+  EXPECT_EQ(g.json["scenes"][0]["nodes"].size(), expected.size());
+  EXPECT_EQ(g.json["scenes"][0]["name"], "programs");
+  const json& scene = b.report["projects"][0]["scene"];
+  EXPECT_EQ(fs::path(scene["path"].get<std::string>()).filename(), "programs.scene.glb");
+  EXPECT_EQ(scene["bounds"]["min"].get<std::vector<double>>(), lo);
+  EXPECT_EQ(scene["bounds"]["max"].get<std::vector<double>>(), hi);
+  // One material and its images, shared by every export that uses them.
+  EXPECT_EQ(g.json["materials"].size(), b.glb("rock").json["materials"].size() + 1)
+      << "stone, and stone_lines for the line programs";
+}
+
+TEST(Preview, GltfFlagWritesGltfWithItsBinAndImages) {
+  Bake b;
+  bake(b, kAssets / "demo/demo.kiln.json", {"--gltf"});
+  const json gltf = json::parse(slurp(b.out() / "ball.gltf"));
+  const json& buffer = gltf["buffers"][0];
+  const fs::path bin = b.out() / buffer["uri"].get<std::string>();
+  EXPECT_EQ(bin.filename(), "ball.bin");
+  EXPECT_EQ(fs::file_size(bin), buffer["byteLength"].get<uint64_t>());
+  ASSERT_FALSE(gltf["images"].empty());
+  std::set<std::string> listed;
+  for (const json& f : b.export_entry("ball")["files"])
+    listed.insert(fs::path(f["path"].get<std::string>()).filename().string());
+  for (const json& image : gltf["images"]) {
+    const std::string uri = image["uri"];
+    EXPECT_TRUE(uri.starts_with("ball_")) << uri;
+    EXPECT_EQ(slurp(b.out() / uri).substr(1, 3), "PNG") << uri;
+    EXPECT_TRUE(listed.count(uri)) << uri << " is in the report";
+  }
+  EXPECT_TRUE(listed.count("ball.glb") && listed.count("ball.gltf") && listed.count("ball.bin"));
+  EXPECT_TRUE(fs::exists(b.out() / "demo.scene.gltf"));
+}
+
+TEST(Preview, DracoAndQuantizeDeclareAndUseTheirExtensions) {
+  Bake d;
+  bake(d, kAssets / "demo/demo.kiln.json", {"--preview-draco"});
+  const kiln::test::Glb draco = d.glb("ball");
+  EXPECT_TRUE(contains(draco.json["extensionsRequired"], "KHR_draco_mesh_compression"));
+  for (const json& p : draco.json["meshes"][0]["primitives"])
+    EXPECT_TRUE(p["extensions"].contains("KHR_draco_mesh_compression"));
+
+  Bake q;
+  bake(q, kAssets / "demo/demo.kiln.json", {"--preview-quantize"});
+  const kiln::test::Glb quant = q.glb("ball");
+  EXPECT_TRUE(contains(quant.json["extensionsRequired"], "KHR_mesh_quantization"));
+  const json& p = quant.json["meshes"][0]["primitives"][0];
+  EXPECT_EQ(quant.json["accessors"][p["attributes"]["POSITION"].get<int>()]["componentType"], 5123);
+  EXPECT_TRUE(quant.json["nodes"][0].contains("scale"));
+
+  Bake plain;
+  bake(plain, kAssets / "demo/demo.kiln.json");
+  // The geometry is smaller either way (the images are the same bytes).
+  EXPECT_LT(fs::file_size(d.out() / "ball.glb"), fs::file_size(plain.out() / "ball.glb"));
+  EXPECT_LT(fs::file_size(q.out() / "ball.glb"), fs::file_size(plain.out() / "ball.glb"));
+}
+
+TEST(Preview, NormalMapsGetTangentsAndMaterialsTheirAlphaMode) {
+  Bake b;
+  bake(b, kAssets / "materials/materials.kiln.json");
+  for (const std::string name : {"wall", "wall_tangents"}) {
+    SCOPED_TRACE(name);
+    const kiln::test::Glb g = b.glb(name);
+    const json& material = g.json["materials"][0];
+    EXPECT_TRUE(material.contains("normalTexture"));
+    EXPECT_TRUE(material.contains("occlusionTexture"));
+    EXPECT_TRUE(material["pbrMetallicRoughness"].contains("metallicRoughnessTexture"));
+    const json& p = g.json["meshes"][0]["primitives"][0];
+    ASSERT_TRUE(p["attributes"].contains("TANGENT"));
+    const std::vector<float> t =
+        kiln::test::read_float_accessor(g, p["attributes"]["TANGENT"].get<int>());
+    ASSERT_FALSE(t.empty());
+    for (size_t i = 0; i < t.size(); i += 4) {
+      EXPECT_NEAR(std::sqrt(t[i] * t[i] + t[i + 1] * t[i + 1] + t[i + 2] * t[i + 2]), 1.0, 1e-4);
+      EXPECT_EQ(std::abs(t[i + 3]), 1.0f);
+    }
+  }
+  // The wall exported with the mesh's own MikkTSpace tangents and the one
+  // whose preview computes them agree.
+  const kiln::test::Glb a = b.glb("wall"), c = b.glb("wall_tangents");
+  const json& pa = a.json["meshes"][0]["primitives"][0];
+  const json& pc = c.json["meshes"][0]["primitives"][0];
+  const auto ta = kiln::test::read_float_accessor(a, pa["attributes"]["TANGENT"].get<int>());
+  const auto tc = kiln::test::read_float_accessor(c, pc["attributes"]["TANGENT"].get<int>());
+  ASSERT_EQ(ta.size(), tc.size());
+  for (size_t i = 0; i < ta.size(); ++i) EXPECT_NEAR(ta[i], tc[i], 1e-2) << i;
+
+  EXPECT_FALSE(b.glb("wall").json["materials"][0].contains("alphaMode"));
+  const json bubble = b.glb("bubble").json["materials"][0];
+  EXPECT_EQ(bubble["alphaMode"], "BLEND");
+  EXPECT_EQ(bubble["doubleSided"], true);
+  const json fence = b.glb("fence").json["materials"][0];
+  EXPECT_EQ(fence["alphaMode"], "MASK");
+  EXPECT_EQ(fence["alphaCutoff"], 0.5);
+  EXPECT_FALSE(b.glb("bubble").json["meshes"][0]["primitives"][0]["attributes"].contains("TANGENT"))
+      << "no normal map, no tangents";
+}
+
+TEST(Preview, PreviewsAreByteIdenticalAcrossThreadCounts) {
+  for (const fs::path project :
+       {kAssets / "programs/programs.kiln.json", kAssets / "materials/materials.kiln.json"}) {
+    SCOPED_TRACE(project.string());
+    Bake one, three;
+    bake(one, project, {"-j", "1", "--gltf", "--preview-draco"});
+    bake(three, project, {"-j", "3", "--gltf", "--preview-draco"});
+    const auto files = kiln::test::files_in(one.out());
+    ASSERT_EQ(files.size(), kiln::test::files_in(three.out()).size());
+    for (const fs::path& f : files)
+      EXPECT_TRUE(slurp(f) == slurp(three.out() / f.filename())) << f.filename();
+  }
+}
+
+TEST(Preview, TwoOutputsOfOneNameAreAnErrorNamingTheExport) {
+  kiln::test::TempDir dir;
+  const fs::path project = dir.path() / "clash.kiln.json";
+  std::ofstream(project) << R"({"kiln": 1, "name": "clash",
+    "ops": [{"id": "box", "op": "mesh.cube"}, {"id": "t", "op": "texture.flat"}],
+    "exports": [{"name": "box", "mesh": "box"}, {"name": "clash.scene", "mesh": "box"},
+                {"name": "box_x", "texture": "t"}]})";
+  RunResult r = kiln({"bake", project.string(), "-o", (dir.path() / "out").string()});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("/exports/1"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("clash.scene.glb would be written twice"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "out" / "box.glb")) << "nothing is written";
+}
+
+}  // namespace

@@ -1,0 +1,70 @@
+// Running the real `kiln` binary and other commands from end-to-end tests.
+#pragma once
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "support/temp_dir.h"
+
+namespace kiln::test {
+
+struct RunResult {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// `s` as one single-quoted shell word.
+inline std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// Runs a command line, capturing stdout and stderr separately.
+inline RunResult run_command(const std::string& cmd) {
+  static TempDir capture;
+  static int n = 0;
+  std::filesystem::path out = capture.path() / ("out" + std::to_string(n));
+  std::filesystem::path err = capture.path() / ("err" + std::to_string(n++));
+  int status = std::system((cmd + " >" + quote(out) + " 2>" + quote(err) + " </dev/null").c_str());
+  RunResult r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+// Runs the kiln binary under test (KILN_BINARY) with `args`.
+inline RunResult kiln(const std::vector<std::string>& args) {
+  std::string cmd = quote(KILN_BINARY);
+  for (const auto& a : args) {
+    cmd += ' ';
+    cmd += quote(a);
+  }
+  return run_command(cmd);
+}
+
+// The entries of `dir`, sorted.
+inline std::vector<std::filesystem::path> files_in(const std::filesystem::path& dir) {
+  std::vector<std::filesystem::path> out;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace kiln::test
