@@ -23,6 +23,8 @@ target_link_libraries(kiln_image PUBLIC kiln_io OpenImageIO::OpenImageIO)
 file(GLOB KILN_GLTF_SOURCES CONFIGURE_DEPENDS gltf/*.cpp)
 add_library(kiln_gltf STATIC ${KILN_GLTF_SOURCES})
 target_link_libraries(kiln_gltf PUBLIC kiln_io glm::glm TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+# Draco for the writer's KHR_draco_mesh_compression (gltf/gltf_writer.cpp).
+target_link_libraries(kiln_gltf PRIVATE draco::draco)
 
 # OBJ import: a small strict reader of our own (see obj/obj_reader.h).
 file(GLOB KILN_OBJ_SOURCES CONFIGURE_DEPENDS obj/*.cpp)

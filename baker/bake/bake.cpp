@@ -10,7 +10,7 @@
 #include "baker/bake/export_options.h"
 #include "baker/bake/preview.h"
 #include "baker/graph/evaluator.h"
-#include "formats/gltf/glb_writer.h"
+#include "formats/gltf/gltf_writer.h"
 #include "formats/image/png.h"
 #include "formats/io/atomic_file.h"
 #include "formats/pack/pack_writer.h"

@@ -36,27 +36,29 @@ std::vector<uint32_t> read_indices(const GeoBuffer& gb) {
 
 class ImageTable {
  public:
-  explicit ImageTable(GltfScene& scene) : scene_(scene) {}
+  explicit ImageTable(GltfDocument& scene) : scene_(scene) {}
   int add(const MaterialTexture& t) {
     if (!t) return -1;
     auto [it, inserted] = index_.try_emplace(t.hash, int(scene_.images.size()));
     if (inserted)
       scene_.images.push_back(
-          {encode_png_rgba8(t.texture->rgba.data(), t.texture->width, t.texture->height)});
+          {"", encode_png_rgba8(t.texture->rgba.data(), t.texture->width, t.texture->height)});
     return it->second;
   }
 
  private:
-  GltfScene& scene_;
+  GltfDocument& scene_;
   std::map<Hash128, int> index_;
 };
 
 }  // namespace
 
-GltfScene preview_scene(const std::string& name, const std::vector<GeoBuffer>& geobuffers,
-                        const std::vector<const Material*>& materials) {
-  GltfScene scene;
-  scene.name = name;
+GltfDocument preview_scene(const std::string& name, const std::vector<GeoBuffer>& geobuffers,
+                           const std::vector<const Material*>& materials) {
+  GltfDocument scene;
+  scene.scene_name = name;
+  scene.nodes.push_back({name, 0, nullptr});
+  scene.meshes.push_back({name, {}, nullptr});
   ImageTable images(scene);
   std::map<uint32_t, int> slot_to_material;
   for (const GeoBuffer& gb : geobuffers) {
@@ -87,7 +89,7 @@ GltfScene preview_scene(const std::string& name, const std::vector<GeoBuffer>& g
       }
       prim.material = it->second;
     }
-    scene.primitives.push_back(std::move(prim));
+    scene.meshes[0].primitives.push_back(std::move(prim));
   }
   return scene;
 }

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "baker/material/material.h"
-#include "formats/gltf/glb_writer.h"
+#include "formats/gltf/gltf_writer.h"
 #include "packer/geobuffer.h"
 
 namespace kiln {
@@ -14,7 +14,7 @@ namespace kiln {
 // one PNG image per distinct texture (by content hash). Slots without a
 // material get none (glTF's default material). Attributes are read back from
 // the interleaved vertex bytes, so the preview shows exactly what the pack holds.
-GltfScene preview_scene(const std::string& name, const std::vector<GeoBuffer>& geobuffers,
-                        const std::vector<const Material*>& materials);
+GltfDocument preview_scene(const std::string& name, const std::vector<GeoBuffer>& geobuffers,
+                           const std::vector<const Material*>& materials);
 
 }  // namespace kiln

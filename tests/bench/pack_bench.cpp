@@ -49,6 +49,7 @@
 #include <numbers>
 #include <optional>
 #include <set>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -61,7 +62,8 @@
 #include "baker/mesh/adjacency.h"
 #include "baker/mesh/mesh.h"
 #include "baker/mesh/normals.h"
-#include "formats/gltf/glb_writer.h"
+#include "formats/gltf/gltf_writer.h"
+#include "formats/io/atomic_file.h"
 #include "formats/pack/pack_chunks.h"
 #include "formats/pack/pack_reader.h"
 #include "formats/pack/pack_writer.h"
@@ -190,7 +192,7 @@ uint32_t u32_at(const std::vector<uint8_t>& b, size_t at) {
 // The float32 mesh as one glTF primitive in grid order: each vertex once
 // (with 180-degree smoothing and continuous UVs all corners of a vertex agree),
 // each quad as triangles (a, b, c), (a, c, d).
-kiln::GltfScene grid_order_scene() {
+kiln::GltfDocument grid_order_scene() {
   const Mesh& m = bumpy_grid();
   kiln::GltfPrimitive prim;
   prim.positions = m.positions;
@@ -204,15 +206,18 @@ kiln::GltfScene grid_order_scene() {
     const uint32_t* q = m.corner_vertex.data() + m.face_begin[f];
     for (uint32_t v : {q[0], q[1], q[2], q[0], q[2], q[3]}) prim.indices.push_back(v);
   }
-  return kiln::GltfScene{"grid", {std::move(prim)}, {}, {}};
+  kiln::GltfDocument doc;
+  doc.nodes.push_back({"grid", 0, nullptr});
+  doc.meshes.push_back({"grid", {std::move(prim)}, nullptr});
+  return doc;
 }
 
 // The float32 static GeoBuffer (kiln's vertex cache and fetch order) as its preview.
-kiln::GltfScene static_order_scene() {
+kiln::GltfDocument static_order_scene() {
   return kiln::preview_scene("grid", kiln::build_static(bumpy_grid()), {nullptr});
 }
 
-GltfpackSize measure_gltfpack(const kiln::GltfScene& scene, const std::filesystem::path& dir) {
+GltfpackSize measure_gltfpack(const kiln::GltfDocument& scene, const std::filesystem::path& dir) {
   GltfpackSize out;
   const std::string node = KILN_NODE, cli = KILN_GLTFPACK;
   if (node.empty()) return failed("node not found at configure time (apt-get install nodejs)");
@@ -221,7 +226,7 @@ GltfpackSize measure_gltfpack(const kiln::GltfScene& scene, const std::filesyste
   std::filesystem::create_directories(dir);
   const std::filesystem::path in = dir / "grid.glb", packed = dir / "grid-gltfpack.glb",
                               log = dir / "gltfpack.log";
-  kiln::write_glb(in, scene);
+  kiln::write_file_atomic(in, std::span<const uint8_t>(kiln::build_glb(scene)));
   const std::string cmd = "\"" + node + "\" \"" + cli + "\" -i \"" + in.string() + "\" -o \"" +
                           packed.string() + "\" -cc -kv -vp 16 -vn 16 -vt 16 > \"" + log.string() +
                           "\" 2>&1";
