@@ -23,10 +23,11 @@ if(KILN_BENCH_SOURCES)
   target_include_directories(kiln_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
 
-# glTF validation: write_sample_glb writes sample scenes through the GLB writer
-# and the Khronos glTF validator (tests/tools/validate-gltf.mjs) must report no
-# error on them. Needs node at configure time and `npm ci --prefix tests/tools`
-# before running (./build.sh test does both).
+# glTF validation: write_sample_glb writes the sample documents through the
+# glTF writer, as GLB (plain, Draco, quantised, both) and as .gltf, and the
+# Khronos glTF validator (tests/tools/validate-gltf.mjs) must report neither an
+# error nor a warning on any of them. Needs node at configure time and
+# `npm ci --prefix tests/tools` before running (./build.sh test does both).
 add_executable(write_sample_glb tools/write_sample_glb.cpp)
 target_link_libraries(write_sample_glb PRIVATE kiln_gltf kiln_image)
 find_program(KILN_NODE_EXECUTABLE node)
@@ -35,9 +36,14 @@ if(KILN_NODE_EXECUTABLE)
   set(KILN_GLTF_SAMPLES ${CMAKE_CURRENT_BINARY_DIR}/gltf_samples)
   add_test(NAME gltf_sample_write COMMAND write_sample_glb ${KILN_GLTF_SAMPLES})
   set_tests_properties(gltf_sample_write PROPERTIES FIXTURES_SETUP gltf_samples)
+  set(KILN_GLTF_SAMPLE_FILES)
+  foreach(stem cube mixed features empty)
+    foreach(variant .glb -draco.glb -quantized.glb -draco-quantized.glb .gltf)
+      list(APPEND KILN_GLTF_SAMPLE_FILES ${KILN_GLTF_SAMPLES}/${stem}${variant})
+    endforeach()
+  endforeach()
   add_test(NAME gltf_validator_sample
-    COMMAND ${KILN_NODE_EXECUTABLE} ${KILN_VALIDATE_GLTF}
-      ${KILN_GLTF_SAMPLES}/cube.glb ${KILN_GLTF_SAMPLES}/mixed.glb ${KILN_GLTF_SAMPLES}/empty.glb)
+    COMMAND ${KILN_NODE_EXECUTABLE} ${KILN_VALIDATE_GLTF} --no-warnings ${KILN_GLTF_SAMPLE_FILES})
   # Fails (exit 3, with the command to run) when the validator package is not
   # installed: a preview nobody validated is not a passing test.
   set_tests_properties(gltf_validator_sample PROPERTIES FIXTURES_REQUIRED gltf_samples TIMEOUT 120)

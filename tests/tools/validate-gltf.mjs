@@ -2,13 +2,15 @@
 // Validates glTF 2.0 files (.glb or .gltf) with the Khronos glTF validator.
 //
 //   npm ci --prefix tests/tools                  # once, installs the validator
-//   node tests/tools/validate-gltf.mjs FILE.glb...
+//   node tests/tools/validate-gltf.mjs [--no-warnings] FILE.glb...
 //
 // For each file prints the issue counts and every error and warning with its
 // JSON pointer; infos and hints are counted but not listed.
 //
-// Exit status: 0 when no file has an error (warnings are allowed),
-//              1 when some file has an error or cannot be read,
+// Exit status: 0 when no file has an error (warnings are allowed unless
+//                --no-warnings is given),
+//              1 when some file has an error (or, with --no-warnings, a
+//                warning) or cannot be read,
 //              2 on bad usage,
 //              3 when the validator is not installed (ctest reports this as
 //                a skipped test rather than a failure).
@@ -26,10 +28,10 @@ const SEVERITY = ['error', 'warning', 'info', 'hint'];
 
 function usage() {
   return [
-    'usage: node validate-gltf.mjs FILE.glb [FILE.glb...]',
+    'usage: node validate-gltf.mjs [--no-warnings] FILE.glb [FILE.glb...]',
     '',
     'Runs the Khronos glTF validator on each file. Exits 1 if any file has an',
-    'error; warnings are listed but allowed.',
+    'error; warnings are listed but allowed, unless --no-warnings is given.',
   ].join('\n');
 }
 
@@ -55,9 +57,9 @@ function plural(n, word) {
   return `${n} ${word}${n === 1 ? '' : 's'}`;
 }
 
-// Validates one file; returns its error count (a read or parse failure
-// counts as one error).
-async function validateFile(validator, file) {
+// Validates one file; returns its error count, plus its warning count when
+// warnings fail (a read or parse failure counts as one error).
+async function validateFile(validator, file, warningsFail) {
   let bytes;
   try {
     bytes = await readFile(file);
@@ -95,15 +97,17 @@ async function validateFile(validator, file) {
     console.log(`  ${SEVERITY[m.severity]} ${m.code}${where ? ` at ${where}` : ''}: ${m.message}`);
   }
   if (issues.truncated) console.log('  (the validator truncated the issue list)');
-  return issues.numErrors;
+  return issues.numErrors + (warningsFail ? issues.numWarnings : 0);
 }
 
 async function main() {
-  const args = process.argv.slice(2);
+  let args = process.argv.slice(2);
   if (args.includes('-h') || args.includes('--help')) {
     console.log(usage());
     return 0;
   }
+  const warningsFail = args.includes('--no-warnings');
+  args = args.filter((a) => a !== '--no-warnings');
   if (args.length === 0 || args.some((a) => a.startsWith('-'))) {
     console.error(usage());
     return EXIT_USAGE;
@@ -112,10 +116,11 @@ async function main() {
   const validator = await loadValidator();
   let failed = 0;
   for (const file of args) {
-    if ((await validateFile(validator, file)) > 0) ++failed;
+    if ((await validateFile(validator, file, warningsFail)) > 0) ++failed;
   }
+  const problems = warningsFail ? 'errors or warnings' : 'errors';
   if (args.length > 1)
-    console.log(`${plural(args.length - failed, 'file')} valid, ${failed} with errors`);
+    console.log(`${plural(args.length - failed, 'file')} valid, ${failed} with ${problems}`);
   return failed > 0 ? EXIT_ERRORS : 0;
 }
 
