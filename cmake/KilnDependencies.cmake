@@ -54,6 +54,15 @@ endif()
 find_package(embree 3 CONFIG QUIET)
 kiln_require(embree_FOUND libembree-dev "Embree 3")
 
+# cpp-httplib (`kiln view`) ships only a pkg-config file. Its flags matter:
+# Debian built the library with TLS and compression on, and the header must
+# declare the same classes.
+find_package(PkgConfig QUIET)
+if(PKG_CONFIG_FOUND)
+  pkg_check_modules(CPPHTTPLIB QUIET IMPORTED_TARGET cpp-httplib)
+endif()
+kiln_require(CPPHTTPLIB_FOUND libcpp-httplib-dev "cpp-httplib")
+
 # OpenSubdiv's CMake config names static libraries Debian does not ship.
 find_path(OPENSUBDIV_INCLUDE_DIR opensubdiv/far/topologyRefiner.h)
 find_library(OPENSUBDIV_CPU_LIBRARY osdCPU)

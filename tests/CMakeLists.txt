@@ -78,3 +78,23 @@ add_test(NAME cmake_names_missing_debian_package
     -G ${CMAKE_GENERATOR} -DKILN_BUILD_TESTS=OFF -DCMAKE_DISABLE_FIND_PACKAGE_zstd=ON)
 set_tests_properties(cmake_names_missing_debian_package PROPERTIES
   PASS_REGULAR_EXPRESSION "zstd not found\\.[ \n]+Install the Debian package: apt-get install[ \n]+libzstd-dev")
+
+# Browser tests: headless Chromium (Debian's, through playwright-core) renders
+# every glTF preview that the `previews` fixture bakes, in each variant, and
+# checks it loads, draws and has the reported bounds; then drives `kiln view`
+# on a plain and a Draco folder of them. Pictures and screenshots are left in
+# previews-rendered/. Both scripts exit 3 naming what to install when
+# Chromium, playwright-core (tests/tools) or three (baker/cli/viewer) is
+# missing. The fixture's folders are found when the test runs.
+set(KILN_PREVIEWS ${CMAKE_CURRENT_BINARY_DIR}/previews)
+set(KILN_PREVIEWS_RENDERED ${CMAKE_CURRENT_BINARY_DIR}/previews-rendered)
+add_test(NAME browser_render_previews
+  COMMAND ${KILN_NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/render-gltf.mjs
+    --reports-dir ${KILN_PREVIEWS} --out ${KILN_PREVIEWS_RENDERED})
+add_test(NAME browser_kiln_view
+  COMMAND ${KILN_NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/view-test.mjs
+    --kiln $<TARGET_FILE:kiln>
+    --dir ${KILN_PREVIEWS}/plain/meshes --dir ${KILN_PREVIEWS}/draco/meshes
+    --out ${KILN_PREVIEWS_RENDERED}/kiln-view)
+set_tests_properties(browser_render_previews browser_kiln_view PROPERTIES
+  FIXTURES_REQUIRED previews TIMEOUT 300 RUN_SERIAL TRUE)

@@ -1,4 +1,4 @@
-// The `kiln` command: bake, check, ops, schema, inspect.
+// The `kiln` command: bake, check, ops, schema, inspect, view.
 #include <unistd.h>
 
 #include <chrono>
@@ -11,6 +11,7 @@
 #include "baker/bake/bake.h"
 #include "baker/cli/inspect.h"
 #include "baker/cli/progress.h"
+#include "baker/cli/view.h"
 #include "baker/graph/project_schema.h"
 #include "baker/ops/registry.h"
 #include "formats/io/atomic_file.h"
@@ -158,6 +159,17 @@ int main(int argc, char** argv) {
   inspect_cmd->add_option("file", inspect_path, "A .kpack or .glb file")->required();
   inspect_cmd->add_flag("--json", inspect_json, "As JSON");
 
+  ViewArgs view;
+  CLI::App* view_cmd = app.add_subcommand(
+      "view",
+      "Serve DIR's .glb/.gltf previews to a browser at http://127.0.0.1:PORT/ (docs/viewing.md)");
+  view_cmd->add_option("dir", view.dir, "Folder of previews, e.g. the -o of a bake")->required();
+  view_cmd->add_option("--port", view.port, "Port on 127.0.0.1 (0: any free port)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 65535));
+  view_cmd->add_option("--viewer-dir", view.viewer_dir,
+                       "Folder of the viewer page, with three installed in node_modules/");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -174,6 +186,7 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     if (*inspect_cmd) return run_inspect(inspect_path, inspect_json);
+    if (*view_cmd) return run_view(view);
   } catch (const std::exception& e) {
     fmt::print(stderr, "kiln: error: {}\n", e.what());
     return kExitFailed;

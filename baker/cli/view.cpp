@@ -1,0 +1,271 @@
+#include "baker/cli/view.h"
+
+#include <pthread.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <memory>
+#include <optional>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#ifndef KILN_VIEWER_DIR
+#define KILN_VIEWER_DIR "baker/cli/viewer"
+#endif
+
+namespace kiln {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kHost = "127.0.0.1";
+
+std::string lower_ext(const fs::path& p) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+  return e;
+}
+
+const char* content_type(const fs::path& p) {
+  static const std::pair<const char*, const char*> kTypes[] = {
+      {".glb", "model/gltf-binary"},
+      {".gltf", "model/gltf+json"},
+      {".bin", "application/octet-stream"},
+      {".png", "image/png"},
+      {".jpg", "image/jpeg"},
+      {".jpeg", "image/jpeg"},
+      {".webp", "image/webp"},
+      {".ktx2", "image/ktx2"},
+      {".js", "text/javascript"},
+      {".mjs", "text/javascript"},
+      {".wasm", "application/wasm"},
+      {".html", "text/html; charset=utf-8"},
+      {".css", "text/css"},
+      {".json", "application/json"},
+  };
+  std::string e = lower_ext(p);
+  for (const auto& [ext, type] : kTypes)
+    if (e == ext) return type;
+  return "application/octet-stream";
+}
+
+bool is_preview(const fs::path& p) {
+  std::string e = lower_ext(p);
+  return e == ".glb" || e == ".gltf";
+}
+
+// One file name as a request gives it: never a path, a way up or a hidden
+// file, so that nothing outside the served folder can be named.
+bool plain_name(const std::string& n) {
+  return !n.empty() && n[0] != '.' &&
+         n.find_first_of(std::string("/\\\0", 3)) == std::string::npos &&
+         n.find("..") == std::string::npos;
+}
+
+// A regular file directly in `dir`. Symbolic links are refused: one could
+// lead out of the folder.
+std::optional<fs::path> file_in(const fs::path& dir, const std::string& name) {
+  if (!plain_name(name)) return std::nullopt;
+  fs::path p = dir / name;
+  std::error_code ec;
+  if (fs::symlink_status(p, ec).type() != fs::file_type::regular) return std::nullopt;
+  return p;
+}
+
+// A regular file at `rel` (a '/'-separated path of plain names) below `root`.
+std::optional<fs::path> file_below(const fs::path& root, const std::string& rel) {
+  fs::path p = root;
+  size_t start = 0;
+  while (true) {
+    size_t slash = rel.find('/', start);
+    std::string part = rel.substr(start, slash == std::string::npos ? slash : slash - start);
+    if (!plain_name(part)) return std::nullopt;
+    p /= part;
+    std::error_code ec;
+    fs::file_type t = fs::symlink_status(p, ec).type();
+    if (slash == std::string::npos) {
+      if (t != fs::file_type::regular) return std::nullopt;
+      return p;
+    }
+    if (t != fs::file_type::directory) return std::nullopt;
+    start = slash + 1;
+  }
+}
+
+void not_found(httplib::Response& res) {
+  res.status = 404;
+  res.set_content("not found\n", "text/plain");
+}
+
+// Files are read on every request, and browsers are told to ask again each
+// time: previews may be rebaked while someone looks at them. A content
+// provider of known length is also what keeps httplib from compressing the
+// answer: Brotli takes seconds over three.js, to save nothing on loopback.
+void serve(const std::optional<fs::path>& p, httplib::Response& res) {
+  if (!p) return not_found(res);
+  std::ifstream f(*p, std::ios::binary);
+  if (!f) return not_found(res);
+  auto body = std::make_shared<std::string>(std::istreambuf_iterator<char>(f),
+                                            std::istreambuf_iterator<char>());
+  if (f.bad()) return not_found(res);
+  res.set_header("Cache-Control", "no-cache");
+  res.set_content_provider(body->size(), content_type(*p),
+                           [body](size_t offset, size_t length, httplib::DataSink& sink) {
+                             return sink.write(body->data() + offset, length);
+                           });
+}
+
+nlohmann::json list_previews(const fs::path& dir) {
+  std::vector<std::pair<std::string, uintmax_t>> found;
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    std::string name = e.path().filename().string();
+    if (!is_preview(name) || !file_in(dir, name)) continue;
+    std::error_code size_ec;
+    uintmax_t bytes = e.file_size(size_ec);
+    // A file replaced between listing and sizing is simply left out this time.
+    if (!size_ec) found.emplace_back(std::move(name), bytes);
+  }
+  std::sort(found.begin(), found.end());
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& [name, bytes] : found) list.push_back({{"name", name}, {"bytes", bytes}});
+  return list;
+}
+
+// Only SO_REUSEADDR: httplib's default adds SO_REUSEPORT, with which a second
+// `kiln view` on the same port would bind too and share the connections
+// instead of reporting the port as taken.
+void socket_options(socket_t sock) {
+  int yes = 1;
+  setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+}
+
+}  // namespace
+
+int run_view(const ViewArgs& a) {
+  std::error_code ec;
+  if (!fs::is_directory(a.dir, ec)) {
+    fmt::print(stderr, "kiln view: {}: {}\n", a.dir,
+               fs::exists(a.dir, ec) ? "not a directory" : "no such directory");
+    return 1;
+  }
+  const fs::path dir = fs::canonical(a.dir);
+  const fs::path viewer = a.viewer_dir.empty() ? fs::path(KILN_VIEWER_DIR) : fs::path(a.viewer_dir);
+  const fs::path three = viewer / "node_modules" / "three";
+  if (!fs::is_regular_file(viewer / "index.html", ec)) {
+    fmt::print(stderr, "kiln view: no viewer page in {} (index.html); pass --viewer-dir\n",
+               viewer.string());
+    return 1;
+  }
+  if (!fs::is_regular_file(three / "build" / "three.module.js", ec)) {
+    fmt::print(
+        stderr,
+        "kiln view: three.js is not installed in {}\n"
+        "kiln view: install it with: npm ci --prefix {} (in a source tree tools/install-deps "
+        "does it)\n",
+        (viewer / "node_modules").string(), viewer.string());
+    return 1;
+  }
+
+  // The signals are taken by sigwait below; blocked before any thread starts,
+  // so that none of httplib's threads is interrupted by them. A shell starts
+  // background commands with SIGINT ignored, and an ignored signal never
+  // reaches sigwait: stopping is this command's only way to end, so both
+  // signals are restored first.
+  signal(SIGINT, SIG_DFL);
+  signal(SIGTERM, SIG_DFL);
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  // A browser that closes a connection mid-answer must not end the server.
+  signal(SIGPIPE, SIG_IGN);
+
+  httplib::Server svr;
+  svr.set_socket_options(socket_options);
+  // httplib gives each open connection a thread until it closes or idles out
+  // (5 s by default). A browser tab keeps up to six open, so with httplib's 8
+  // threads a second tab would wait seconds for a free one; stopping, too,
+  // waits for idle connections to time out.
+  svr.new_task_queue = [] { return new httplib::ThreadPool(32); };
+  svr.set_keep_alive_timeout(1);
+
+  svr.Get("/", [&](const httplib::Request&, httplib::Response& res) {
+    serve(file_in(viewer, "index.html"), res);
+  });
+  svr.Get(R"(/viewer/(.*))", [&](const httplib::Request& req, httplib::Response& res) {
+    std::string name = req.matches[1];
+    std::string e = lower_ext(name);
+    if (e != ".js" && e != ".css" && e != ".html") return not_found(res);
+    serve(file_in(viewer, name), res);
+  });
+  svr.Get(R"(/three/(.*))", [&](const httplib::Request& req, httplib::Response& res) {
+    serve(file_below(three, req.matches[1]), res);
+  });
+  svr.Get("/api/previews", [&](const httplib::Request&, httplib::Response& res) {
+    res.set_header("Cache-Control", "no-cache");
+    res.set_content(list_previews(dir).dump(), "application/json");
+  });
+  svr.Get(R"(/files/(.*))", [&](const httplib::Request& req, httplib::Response& res) {
+    serve(file_in(dir, req.matches[1]), res);
+  });
+
+  int port = a.port;
+  errno = 0;
+  bool bound = port == 0 ? (port = svr.bind_to_any_port(kHost)) > 0 : svr.bind_to_port(kHost, port);
+  if (!bound) {
+    int err = errno;
+    if (err == EADDRINUSE)
+      fmt::print(stderr,
+                 "kiln view: port {} is already in use on {}; pick another with --port N "
+                 "(--port 0: any free port)\n",
+                 a.port, kHost);
+    else
+      fmt::print(stderr, "kiln view: cannot listen on {}:{}: {}\n", kHost, a.port,
+                 err ? std::strerror(err) : "bind failed");
+    return 1;
+  }
+
+  size_t n = list_previews(dir).size();
+  fmt::print("kiln view: http://{}:{}/ ({} preview{} in {})\n", kHost, port, n, n == 1 ? "" : "s",
+             a.dir);
+  std::fflush(stdout);
+
+  std::atomic<bool> stopping{false};
+  std::atomic<bool> failed{false};
+  std::thread listener([&] {
+    svr.listen_after_bind();
+    if (!stopping) {
+      failed = true;
+      kill(getpid(), SIGTERM);
+    }
+  });
+  int sig = 0;
+  sigwait(&stop_signals, &sig);
+  stopping = true;
+  svr.stop();
+  listener.join();
+  if (failed) {
+    fmt::print(stderr, "kiln view: the server stopped accepting connections\n");
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace kiln
