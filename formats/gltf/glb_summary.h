@@ -13,8 +13,9 @@ namespace kiln {
 //    primitives), "triangles" (of triangle-list primitives), "lines" (of
 //    line-list primitives), "materials"
 //    (names, "" when unnamed), "images", "bytes" (file size), "generator"}.
-// Image payloads are not decoded. Throws std::runtime_error carrying
-// tinygltf's message when the bytes are not a valid GLB.
+// Nothing is decoded (images, Draco data), so Draco previews are counted
+// too. Throws std::runtime_error ("GLB: ...") when the bytes are not a GLB
+// file or name accessors that do not exist.
 nlohmann::json summarize_glb(const std::vector<uint8_t>& bytes);
 
 }  // namespace kiln

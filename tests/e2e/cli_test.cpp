@@ -90,7 +90,7 @@ TEST(Cli, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
     ASSERT_EQ(kiln({"bake", p.string(), "-o", c.path().string(), "-j", "2"}).code, 0);
   }
   auto fa = files_in(a.path());
-  ASSERT_EQ(fa.size(), 15u);
+  ASSERT_EQ(fa.size(), 16u);  // packs, previews, the demo scene and texture PNGs
   for (const fs::path& f : fa) {
     std::string bytes = slurp(f);
     EXPECT_EQ(bytes, slurp(b.path() / f.filename()))

@@ -289,7 +289,8 @@ function checkBounds(got, want) {
 }
 
 // Pictures are named after the file's path below the folder all targets
-// share (plain-demo-ball.png), since bakes of variants reuse file names.
+// share (plain-demo-ball.png; a .gltf beside a .glb of the same name gets
+// plain-demo-ball.gltf.png), since bakes of variants reuse file names.
 function pngNames(files) {
   const dirs = files.map((f) => path.dirname(f).split(path.sep));
   let common = dirs[0];
@@ -302,6 +303,7 @@ function pngNames(files) {
   return files.map((f) => {
     const rel = f.split(path.sep).slice(common.length).join('-').replace(/\.(glb|gltf)$/i, '');
     let name = `${rel}.png`;
+    if (used.has(name)) name = `${rel}${path.extname(f)}.png`;
     for (let i = 2; used.has(name); i++) name = `${rel}-${i}.png`;
     used.add(name);
     return name;

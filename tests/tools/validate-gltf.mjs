@@ -2,7 +2,9 @@
 // Validates glTF 2.0 files (.glb or .gltf) with the Khronos glTF validator.
 //
 //   npm ci --prefix tests/tools                  # once, installs the validator
-//   node tests/tools/validate-gltf.mjs [--no-warnings] FILE.glb...
+//   node tests/tools/validate-gltf.mjs [--no-warnings] FILE.glb|FILE.gltf|DIR...
+//
+// A directory stands for every .glb and .gltf file below it.
 //
 // For each file prints the issue counts and every error and warning with its
 // JSON pointer; infos and hints are counted but not listed.
@@ -15,7 +17,7 @@
 //              3 when the validator is not installed (ctest reports this as
 //                a skipped test rather than a failure).
 
-import { readFile } from 'node:fs/promises';
+import { readdir, readFile, stat } from 'node:fs/promises';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 
@@ -28,7 +30,7 @@ const SEVERITY = ['error', 'warning', 'info', 'hint'];
 
 function usage() {
   return [
-    'usage: node validate-gltf.mjs [--no-warnings] FILE.glb [FILE.glb...]',
+    'usage: node validate-gltf.mjs [--no-warnings] FILE.glb|FILE.gltf|DIR [...]',
     '',
     'Runs the Khronos glTF validator on each file. Exits 1 if any file has an',
     'error; warnings are listed but allowed, unless --no-warnings is given.',
@@ -113,14 +115,32 @@ async function main() {
     return EXIT_USAGE;
   }
 
+  // A directory stands for every .glb and .gltf below it, in name order, so a
+  // test can name a folder whose contents are only known once it has run.
+  const files = [];
+  for (const arg of args) {
+    if ((await stat(arg).catch(() => null))?.isDirectory()) {
+      const found = (await readdir(arg, { recursive: true }))
+        .filter((f) => f.endsWith('.glb') || f.endsWith('.gltf'))
+        .sort();
+      if (found.length === 0) {
+        console.error(`validate-gltf: no .glb or .gltf file under ${arg}`);
+        return EXIT_ERRORS;
+      }
+      files.push(...found.map((f) => path.join(arg, f)));
+    } else {
+      files.push(arg);
+    }
+  }
+
   const validator = await loadValidator();
   let failed = 0;
-  for (const file of args) {
+  for (const file of files) {
     if ((await validateFile(validator, file, warningsFail)) > 0) ++failed;
   }
   const problems = warningsFail ? 'errors or warnings' : 'errors';
-  if (args.length > 1)
-    console.log(`${plural(args.length - failed, 'file')} valid, ${failed} with ${problems}`);
+  if (files.length > 1)
+    console.log(`${plural(files.length - failed, 'file')} valid, ${failed} with ${problems}`);
   return failed > 0 ? EXIT_ERRORS : 0;
 }
 

@@ -1020,6 +1020,7 @@ TEST(GlbSummary, CountsTheCube) {
                                {"primitives", 1},
                                {"vertices", 24},
                                {"triangles", 12},
+                               {"lines", 0},
                                {"materials", {"checker"}},
                                {"images", 1},
                                {"bytes", glb.size()},
@@ -1036,9 +1037,7 @@ TEST(GlbSummary, CountsTheMixedScene) {
   EXPECT_EQ(s["images"], 3);
 }
 
-TEST(GlbSummary, CountsQuantizedPreviews) {
-  // (tinygltf, which the summary reads with, has no Draco: it rejects the
-  // accessors of Draco primitives, which have no bufferView.)
+TEST(GlbSummary, CountsQuantizedAndDracoPreviews) {
   nlohmann::json q =
       kiln::summarize_glb(kiln::build_glb(kiln::samples::textured_cube(), kQuantize));
   EXPECT_EQ(q["vertices"], 24);
@@ -1047,6 +1046,12 @@ TEST(GlbSummary, CountsQuantizedPreviews) {
   nlohmann::json s = kiln::summarize_glb(kiln::build_glb(kiln::samples::features_scene()));
   EXPECT_EQ(s["primitives"], 6);
   EXPECT_EQ(s["triangles"], 12 + 12 + 32 + 8);
+  EXPECT_GT(s["lines"].get<int>(), 0);
+  // Draco primitives have accessors without data; the counts are still theirs.
+  nlohmann::json d = kiln::summarize_glb(kiln::build_glb(kiln::samples::features_scene(), kDraco));
+  EXPECT_EQ(d["primitives"], s["primitives"]);
+  EXPECT_EQ(d["triangles"], s["triangles"]);
+  EXPECT_EQ(d["lines"], s["lines"]);
 }
 
 TEST(GlbSummary, EmptyScene) {
