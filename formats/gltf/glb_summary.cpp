@@ -43,8 +43,8 @@ nlohmann::json summarize_glb(const std::vector<uint8_t>& bytes) {
   const size_t json_len = u32_at(bytes, 12);
   if (u32_at(bytes, 16) != 0x4E4F534Au || 20 + json_len > bytes.size())
     fail("the first chunk is not a whole JSON chunk");
-  nlohmann::json doc = nlohmann::json::parse(bytes.begin() + 20, bytes.begin() + 20 + json_len,
-                                             nullptr, false);
+  nlohmann::json doc =
+      nlohmann::json::parse(bytes.begin() + 20, bytes.begin() + 20 + json_len, nullptr, false);
   if (doc.is_discarded() || !doc.is_object()) fail("the JSON chunk is not a JSON object");
   if (!doc.contains("asset") || !doc["asset"].is_object()) fail("no asset object");
 
@@ -57,7 +57,8 @@ nlohmann::json summarize_glb(const std::vector<uint8_t>& bytes) {
           attributes.contains("POSITION") ? accessor_count(doc, attributes["POSITION"]) : 0;
       vertices += count;
       // Without indices, the vertices are drawn in order.
-      const uint64_t elements = prim.contains("indices") ? accessor_count(doc, prim["indices"]) : count;
+      const uint64_t elements =
+          prim.contains("indices") ? accessor_count(doc, prim["indices"]) : count;
       const int mode = prim.value("mode", 4);  // glTF's default: triangles
       if (mode == 4) triangles += elements / 3;
       if (mode == 1) lines += elements / 2;

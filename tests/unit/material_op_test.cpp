@@ -29,7 +29,7 @@ std::shared_ptr<Material> run_material(TestInputs& inputs, const nlohmann::json&
 
 TEST(MaterialOp, SpecDeclaresOptionalTextureInputs) {
   const kiln::OpSpec& spec = material_spec();
-  EXPECT_EQ(spec.version, 1);
+  EXPECT_EQ(spec.version, 2);
   EXPECT_EQ(spec.output, kiln::ValueType::material);
   std::vector<std::string> names;
   for (const kiln::InputSpec& in : spec.inputs) {
@@ -43,10 +43,45 @@ TEST(MaterialOp, SpecDeclaresOptionalTextureInputs) {
   for (const kiln::ParamSpec& p : spec.params) {
     EXPECT_FALSE(p.default_value.is_null()) << p.name;
     EXPECT_FALSE(p.doc.empty()) << p.name;
-    if (p.type != kiln::ParamType::Bool) {
+    if (p.type != kiln::ParamType::Bool && p.type != kiln::ParamType::Enum) {
       EXPECT_TRUE(p.min && p.max) << p.name;
     }
   }
+}
+
+TEST(MaterialOp, AutoAlphaIsBlendOnlyWhereTheBaseColourIsTranslucent) {
+  TestInputs none;
+  auto opaque = run_material(none, nlohmann::json::object());
+  EXPECT_EQ(opaque->alpha_mode, Material::AlphaMode::auto_);
+  EXPECT_EQ(kiln::resolved_alpha_mode(*opaque), Material::AlphaMode::opaque);
+  auto faded = run_material(none, {{"base_color_factor", {1.0, 1.0, 1.0, 0.5}}});
+  EXPECT_EQ(kiln::resolved_alpha_mode(*faded), Material::AlphaMode::blend);
+
+  // A texel that stores 254/255 alpha or less makes it blend; one that
+  // rounds to 255 at 8 bits does not.
+  auto texture = std::make_shared<Texture>(2, 1);
+  for (uint16_t& v : texture->rgba) v = 65535;
+  texture->pixel(1, 0)[3] = 65535 - 100;
+  TestInputs nearly;
+  nearly.add("base_color", texture, {1, 1});
+  EXPECT_EQ(kiln::resolved_alpha_mode(*run_material(nearly, nlohmann::json::object())),
+            Material::AlphaMode::opaque);
+  auto holed = std::make_shared<Texture>(*texture);
+  holed->pixel(0, 0)[3] = 65535 - 257;  // 254 at 8 bits
+  TestInputs with_hole;
+  with_hole.add("base_color", holed, {2, 2});
+  EXPECT_EQ(kiln::resolved_alpha_mode(*run_material(with_hole, nlohmann::json::object())),
+            Material::AlphaMode::blend);
+
+  // An explicit mode wins.
+  auto masked = run_material(with_hole, {{"alpha_mode", "mask"}, {"alpha_cutoff", 0.25}});
+  EXPECT_EQ(kiln::resolved_alpha_mode(*masked), Material::AlphaMode::mask);
+  EXPECT_FLOAT_EQ(masked->alpha_cutoff, 0.25f);
+  EXPECT_EQ(kiln::resolved_alpha_mode(*run_material(with_hole, {{"alpha_mode", "opaque"}})),
+            Material::AlphaMode::opaque);
+  EXPECT_STREQ(kiln::alpha_mode_name(Material::AlphaMode::blend), "BLEND");
+  EXPECT_STREQ(kiln::alpha_mode_name(Material::AlphaMode::mask), "MASK");
+  EXPECT_STREQ(kiln::alpha_mode_name(Material::AlphaMode::opaque), "OPAQUE");
 }
 
 TEST(MaterialOp, DefaultsAreGltfDefaultsWithNoTextures) {
