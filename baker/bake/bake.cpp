@@ -1,10 +1,12 @@
 #include "baker/bake/bake.h"
 
 #include <chrono>
+#include <exception>
 #include <map>
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
 
 #include "baker/bake/export_options.h"
@@ -241,38 +243,57 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
   }
   if (diags.has_errors()) return report;
 
-  // The scene: every mesh export as a node, in export order.
   std::vector<OutputFile> files;
-  PreviewBuilder scene(project.name, images);
-  bool any_mesh = false;
-  for (const ExportOutput& out : outputs)
-    if (out.is_mesh) {
-      scene.add(out.preview);
-      any_mesh = true;
-    }
-  if (any_mesh) {
-    try {
-      for (GltfFile& f : preview_files(scene.document(), project.name + ".scene", opts))
-        files.push_back({opts.out_dir / f.name, std::move(f.bytes), kSceneFile});
-    } catch (const std::exception& e) {
-      diags.error(*project.docs[0], "/name", "",
-                  fmt::format("scene {}.scene.glb: {}", project.name, e.what()));
-      return report;
-    }
-  }
-
   std::vector<PackMeshExport> meshes;
   std::vector<PackTextureExport> textures;
+  std::vector<PreviewSource> scene_sources;  // every mesh export, in export order
+  meshes.reserve(outputs.size());            // scene_sources point into it
   for (size_t i = 0; i < outputs.size(); ++i) {
     ExportOutput& out = outputs[i];
     for (GltfFile& f : out.files) files.push_back({opts.out_dir / f.name, std::move(f.bytes), i});
-    if (out.is_mesh)
+    if (out.is_mesh) {
       meshes.push_back(std::move(out.mesh));
-    else
+      scene_sources.push_back(std::move(out.preview));
+      scene_sources.back().geobuffers = &meshes.back().geobuffers;
+    } else {
       textures.push_back(out.texture);
+    }
   }
-  files.push_back({opts.out_dir / (project.name + ".kpack"),
-                   build_pack(assemble_pack(project.name, meshes, textures)), kPackFile});
+
+  // The scene and the pack are independent; each is built by one task.
+  PreviewBuilder scene(project.name, images);
+  std::vector<GltfFile> scene_files;
+  std::vector<uint8_t> pack;
+  std::string scene_error;
+  std::exception_ptr pack_error;
+  arena.execute([&] {
+    tbb::parallel_invoke(
+        [&] {
+          try {
+            for (const PreviewSource& source : scene_sources) scene.add(source);
+            if (!scene_sources.empty())
+              scene_files = preview_files(scene.document(), project.name + ".scene", opts);
+          } catch (const std::exception& e) {
+            scene_error = e.what();
+          }
+        },
+        [&] {
+          try {
+            pack = build_pack(assemble_pack(project.name, meshes, textures));
+          } catch (...) {
+            pack_error = std::current_exception();
+          }
+        });
+  });
+  if (pack_error) std::rethrow_exception(pack_error);
+  if (!scene_error.empty()) {
+    diags.error(*project.docs[0], "/name", "",
+                fmt::format("scene {}.scene.glb: {}", project.name, scene_error));
+    return report;
+  }
+  for (GltfFile& f : scene_files)
+    files.push_back({opts.out_dir / f.name, std::move(f.bytes), kSceneFile});
+  files.push_back({opts.out_dir / (project.name + ".kpack"), std::move(pack), kPackFile});
 
   // An export's preview files, the scene's and the pack must not share a
   // name: one would silently replace the other.
@@ -281,15 +302,20 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     return owner < graph.exports.size() ? graph.exports[owner].decl.pointer : std::string("/name");
   };
   std::map<fs::path, size_t> owner_of;
+  auto owner_name = [&](size_t owner) {
+    return owner < graph.exports.size() ? "export '" + graph.exports[owner].decl.name + "'"
+                                        : std::string("the project's pack or scene");
+  };
   for (const OutputFile& f : files) {
     auto [it, inserted] = owner_of.emplace(f.path.filename(), f.export_index);
-    if (!inserted)
-      diags.error(root_doc, pointer_of(f.export_index), "",
-                  fmt::format("{} would be written twice in one bake (also by {}); rename one",
-                              f.path.filename().string(),
-                              it->second < graph.exports.size()
-                                  ? "export '" + graph.exports[it->second].decl.name + "'"
-                                  : "the project's pack or scene"));
+    if (inserted) continue;
+    // Blame an export, which can be renamed, rather than the pack or scene.
+    const bool blame_this = f.export_index < graph.exports.size();
+    const size_t blamed = blame_this ? f.export_index : it->second;
+    const size_t other = blame_this ? it->second : f.export_index;
+    diags.error(root_doc, pointer_of(blamed), "",
+                fmt::format("{} would be written twice in one bake (also by {}); rename one",
+                            f.path.filename().string(), owner_name(other)));
   }
   if (diags.has_errors()) return report;
 
