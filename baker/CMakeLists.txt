@@ -4,7 +4,7 @@ file(GLOB KILN_CORE_SOURCES CONFIGURE_DEPENDS
 add_library(kiln_core STATIC ${KILN_CORE_SOURCES})
 target_include_directories(kiln_core PUBLIC ${PROJECT_SOURCE_DIR} ${XXHASH_INCLUDE_DIR})
 target_link_libraries(kiln_core PUBLIC kiln_project_format kiln_opensubdiv glm::glm TBB::tbb fmt::fmt
-  nlohmann_json::nlohmann_json OpenImageIO::OpenImageIO)
+  nlohmann_json::nlohmann_json OpenImageIO::OpenImageIO embree)
 
 # Operators register themselves at static-initialisation time, so nothing
 # references their object files: in a static library the linker would drop
