@@ -5,6 +5,10 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include "baker/mesh/triangulate.h"
 
@@ -74,11 +78,15 @@ RayScene::RayScene(const std::vector<const Mesh*>& meshes) {
   // Robust: rays through shared edges and vertices must not slip through, or a
   // closed surface would leak light.
   rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
+  // A bake casts tens of rays per triangle: the slower, tighter build pays.
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
   try {
     for (const Mesh* mesh : meshes) {
-      size_t triangles = 0;
-      for (size_t f = 0; f < mesh->face_count(); ++f) triangles += mesh->face_size(f) - 2;
+      // First triangle of each face, so faces can be split in parallel.
+      std::vector<size_t> first(mesh->face_count() + 1, 0);
+      for (size_t f = 0; f < mesh->face_count(); ++f)
+        first[f + 1] = first[f] + mesh->face_size(f) - 2;
+      const size_t triangles = first.back();
       if (triangles == 0 || mesh->vertex_count() == 0) continue;
       if (mesh->vertex_count() > std::numeric_limits<uint32_t>::max() ||
           triangles > std::numeric_limits<uint32_t>::max())
@@ -100,20 +108,21 @@ RayScene::RayScene(const std::vector<const Mesh*>& meshes) {
         vb[3 * v + 1] = mesh->positions[v].y;
         vb[3 * v + 2] = mesh->positions[v].z;
       }
-      size_t t = 0;
-      for (size_t f = 0; f < mesh->face_count(); ++f) {
-        const uint32_t* cv = mesh->corner_vertex.data() + mesh->face_begin[f];
-        if (mesh->face_size(f) == 3) {
-          ib[3 * t + 0] = cv[0];
-          ib[3 * t + 1] = cv[1];
-          ib[3 * t + 2] = cv[2];
-          ++t;
-          continue;
-        }
-        const std::vector<uint32_t> tri = triangulate_face(*mesh, f);
-        for (size_t i = 0; i < tri.size(); ++i) ib[3 * t + i] = cv[tri[i]];
-        t += tri.size() / 3;
-      }
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh->face_count(), 4096),
+                        [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t f = r.begin(); f != r.end(); ++f) {
+                            const uint32_t* cv = mesh->corner_vertex.data() + mesh->face_begin[f];
+                            uint32_t* out = ib + 3 * first[f];
+                            if (mesh->face_size(f) == 3) {
+                              out[0] = cv[0];
+                              out[1] = cv[1];
+                              out[2] = cv[2];
+                              continue;
+                            }
+                            const std::vector<uint32_t> tri = triangulate_face(*mesh, f);
+                            for (size_t i = 0; i < tri.size(); ++i) out[i] = cv[tri[i]];
+                          }
+                        });
       rtcCommitGeometry(geom);
       rtcAttachGeometry(scene_, geom);
       rtcReleaseGeometry(geom);

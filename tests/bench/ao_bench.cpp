@@ -6,7 +6,8 @@
 //
 // Both sides build their Embree scene and vertex normals in the timed region.
 // Counters: rays_per_s, and `x_plain_loop`: the plain loop's time (best of
-// two, in this run) divided by the core's. Target >= 0.8.
+// two, in this run) divided by the core's. Target >= 0.8. BM_Ao_Scalar is
+// the core with one rtcOccluded1 per ray instead of a stream per vertex.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -131,5 +132,14 @@ void BM_Ao_PlainLoop(benchmark::State& state) {
   set_counters(state, baseline);
 }
 BENCHMARK(BM_Ao_PlainLoop)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+// The scene alone: the part of a bake that does not grow with the ray count.
+void BM_Ao_SceneBuild(benchmark::State& state) {
+  for (auto _ : state) {
+    const kiln::RayScene scene({&bumpy_grid()});
+    benchmark::DoNotOptimize(scene.handle());
+  }
+}
+BENCHMARK(BM_Ao_SceneBuild)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 }  // namespace
