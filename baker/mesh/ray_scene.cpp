@@ -74,7 +74,10 @@ RayScene::RayScene(const std::vector<const Mesh*>& meshes) {
   RTCDevice device = ray_device();
   check_ray_device("before building a scene");
   scene_ = rtcNewScene(device);
-  if (!scene_) check_ray_device("rtcNewScene");
+  if (!scene_) {
+    check_ray_device("rtcNewScene");
+    throw std::runtime_error("Embree: cannot create a scene");
+  }
   // Robust: rays through shared edges and vertices must not slip through, or a
   // closed surface would leak light.
   rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
@@ -92,7 +95,10 @@ RayScene::RayScene(const std::vector<const Mesh*>& meshes) {
           triangles > std::numeric_limits<uint32_t>::max())
         throw std::runtime_error("Embree: a mesh is too large for one geometry");
       RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-      if (!geom) check_ray_device("rtcNewGeometry");
+      if (!geom) {
+        check_ray_device("rtcNewGeometry");
+        throw std::runtime_error("Embree: cannot create a geometry");
+      }
       auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
                                                              RTC_FORMAT_FLOAT3, 3 * sizeof(float),
                                                              mesh->vertex_count()));
