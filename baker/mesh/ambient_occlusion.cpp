@@ -94,19 +94,7 @@ std::vector<float> vertex_ambient_occlusion(const Mesh& mesh,
           if (o.ray_streams) {
             for (uint32_t k = 0; k < n; ++k) {
               const glm::vec3 d = ao_ray_direction(nv, uint32_t(v), k, n);
-              RTCRay& r = rays[k];
-              r.org_x = origin.x;
-              r.org_y = origin.y;
-              r.org_z = origin.z;
-              r.tnear = 0.0f;
-              r.dir_x = d.x;
-              r.dir_y = d.y;
-              r.dir_z = d.z;
-              r.time = 0.0f;
-              r.tfar = o.distance;
-              r.mask = 0xFFFFFFFFu;
-              r.id = k;
-              r.flags = 0;
+              rays[k] = occlusion_ray(origin, d, 0.0f, o.distance, k);
             }
             scene.occluded(rays.data(), n, true);
             for (uint32_t k = 0; k < n; ++k) escaped += rays[k].tfar >= 0.0f;

@@ -146,9 +146,7 @@ RayScene::~RayScene() {
   rtcReleaseScene(scene_);
 }
 
-bool RayScene::occluded(glm::vec3 origin, glm::vec3 dir, float tnear, float tfar) const {
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
+RTCRay occlusion_ray(glm::vec3 origin, glm::vec3 dir, float tnear, float tfar, unsigned id) {
   RTCRay ray;
   ray.org_x = origin.x;
   ray.org_y = origin.y;
@@ -160,8 +158,15 @@ bool RayScene::occluded(glm::vec3 origin, glm::vec3 dir, float tnear, float tfar
   ray.tfar = tfar;
   ray.time = 0.0f;
   ray.mask = 0xFFFFFFFFu;
-  ray.id = 0;
+  ray.id = id;
   ray.flags = 0;
+  return ray;
+}
+
+bool RayScene::occluded(glm::vec3 origin, glm::vec3 dir, float tnear, float tfar) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRay ray = occlusion_ray(origin, dir, tnear, tfar);
   rtcOccluded1(scene_, &ctx, &ray);
   return ray.tfar < 0.0f;
 }

@@ -20,6 +20,10 @@ RTCDevice ray_device();
 // an error since the last check; `what` says which call it was.
 void check_ray_device(const char* what);
 
+// An occlusion ray origin + t * dir, t in [tnear, tfar], with every mask bit
+// set; `id` is free for the caller.
+RTCRay occlusion_ray(glm::vec3 origin, glm::vec3 dir, float tnear, float tfar, unsigned id = 0);
+
 // One committed Embree scene of every face of the given meshes, triangulated
 // (triangulate_face); built once in the constructor, read-only afterwards and
 // safe to query from many threads. Faces without area never hit.

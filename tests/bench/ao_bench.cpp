@@ -62,19 +62,7 @@ std::vector<float> plain_loop(const Mesh& m, const kiln::AoOptions& o) {
           uint32_t escaped = 0;
           for (uint32_t k = 0; k < uint32_t(o.rays); ++k) {
             const glm::vec3 d = kiln::ao_ray_direction(n, uint32_t(v), k, uint32_t(o.rays));
-            RTCRay ray;
-            ray.org_x = org.x;
-            ray.org_y = org.y;
-            ray.org_z = org.z;
-            ray.tnear = 0.0f;
-            ray.dir_x = d.x;
-            ray.dir_y = d.y;
-            ray.dir_z = d.z;
-            ray.time = 0.0f;
-            ray.tfar = o.distance;
-            ray.mask = 0xFFFFFFFFu;
-            ray.id = k;
-            ray.flags = 0;
+            RTCRay ray = kiln::occlusion_ray(org, d, 0.0f, o.distance, k);
             rtcOccluded1(scene.handle(), &ctx, &ray);
             escaped += ray.tfar >= 0.0f;
           }
