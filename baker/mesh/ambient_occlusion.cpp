@@ -15,16 +15,6 @@
 namespace kiln {
 namespace {
 
-// Van der Corput radical inverse in base 2, in [0, 1).
-float radical_inverse(uint32_t k) {
-  k = (k << 16) | (k >> 16);
-  k = ((k & 0x55555555u) << 1) | ((k & 0xAAAAAAAAu) >> 1);
-  k = ((k & 0x33333333u) << 2) | ((k & 0xCCCCCCCCu) >> 2);
-  k = ((k & 0x0F0F0F0Fu) << 4) | ((k & 0xF0F0F0F0u) >> 4);
-  k = ((k & 0x00FF00FFu) << 8) | ((k & 0xFF00FF00u) >> 8);
-  return float(double(k) * 0x1p-32);
-}
-
 float fract(double x) {
   return float(x - std::floor(x));
 }
@@ -40,6 +30,15 @@ void basis(glm::vec3 n, glm::vec3& t, glm::vec3& b) {
 }
 
 }  // namespace
+
+float radical_inverse(uint32_t k) {
+  k = (k << 16) | (k >> 16);
+  k = ((k & 0x55555555u) << 1) | ((k & 0xAAAAAAAAu) >> 1);
+  k = ((k & 0x33333333u) << 2) | ((k & 0xCCCCCCCCu) >> 2);
+  k = ((k & 0x0F0F0F0Fu) << 4) | ((k & 0xF0F0F0F0u) >> 4);
+  k = ((k & 0x00FF00FFu) << 8) | ((k & 0xFF00FF00u) >> 8);
+  return float(double(k) * 0x1p-32);
+}
 
 glm::vec3 ao_ray_direction(glm::vec3 normal, uint32_t vertex, uint32_t k, uint32_t n) {
   // R2 (Roberts): the plastic-number sequence spreads neighbouring vertices'

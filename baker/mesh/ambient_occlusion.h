@@ -17,6 +17,10 @@ struct AoOptions {
   bool ray_streams = true;  // rtcOccluded1M per vertex, else one rtcOccluded1 per ray
 };
 
+// The van der Corput radical inverse of k in base 2, in [0, 1): bit-reversed
+// k over 2^32, the second coordinate of the Hammersley set.
+float radical_inverse(uint32_t k);
+
 // Direction k of n of the cosine-weighted hemisphere around unit `normal` for
 // vertex `vertex`: a Hammersley point set rotated (Cranley-Patterson) by the
 // R2 sequence at the vertex index, mapped by Malley's method. Depends on

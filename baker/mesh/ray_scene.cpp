@@ -84,7 +84,8 @@ RayScene::RayScene(const std::vector<const Mesh*>& meshes) {
   // A bake casts tens of rays per triangle: the slower, tighter build pays.
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
   try {
-    for (const Mesh* mesh : meshes) {
+    for (size_t m = 0; m < meshes.size(); ++m) {
+      const Mesh* mesh = meshes[m];
       // First triangle of each face, so faces can be split in parallel.
       std::vector<size_t> first(mesh->face_count() + 1, 0);
       for (size_t f = 0; f < mesh->face_count(); ++f)
@@ -114,24 +115,39 @@ RayScene::RayScene(const std::vector<const Mesh*>& meshes) {
         vb[3 * v + 1] = mesh->positions[v].y;
         vb[3 * v + 2] = mesh->positions[v].z;
       }
+      Triangles tris;
+      tris.mesh = uint32_t(m);
+      tris.face.resize(triangles);
+      tris.corners.resize(3 * triangles);
       tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh->face_count(), 4096),
                         [&](const tbb::blocked_range<size_t>& r) {
                           for (size_t f = r.begin(); f != r.end(); ++f) {
-                            const uint32_t* cv = mesh->corner_vertex.data() + mesh->face_begin[f];
+                            const uint32_t begin = mesh->face_begin[f];
+                            const uint32_t* cv = mesh->corner_vertex.data() + begin;
                             uint32_t* out = ib + 3 * first[f];
+                            uint32_t* corners = tris.corners.data() + 3 * first[f];
+                            for (size_t t = first[f]; t < first[f + 1]; ++t)
+                              tris.face[t] = uint32_t(f);
                             if (mesh->face_size(f) == 3) {
-                              out[0] = cv[0];
-                              out[1] = cv[1];
-                              out[2] = cv[2];
+                              for (uint32_t i = 0; i < 3; ++i) {
+                                out[i] = cv[i];
+                                corners[i] = begin + i;
+                              }
                               continue;
                             }
                             const std::vector<uint32_t> tri = triangulate_face(*mesh, f);
-                            for (size_t i = 0; i < tri.size(); ++i) out[i] = cv[tri[i]];
+                            for (size_t i = 0; i < tri.size(); ++i) {
+                              out[i] = cv[tri[i]];
+                              corners[i] = begin + tri[i];
+                            }
                           }
                         });
       rtcCommitGeometry(geom);
-      rtcAttachGeometry(scene_, geom);
+      const unsigned id = rtcAttachGeometry(scene_, geom);
       rtcReleaseGeometry(geom);
+      // IDs are handed out in order from 0 in a fresh scene.
+      if (id != geometries_.size()) throw std::runtime_error("Embree: unexpected geometry ID");
+      geometries_.push_back(std::move(tris));
       check_ray_device("adding a mesh");
     }
     rtcCommitScene(scene_);
@@ -176,6 +192,46 @@ void RayScene::occluded(RTCRay* rays, size_t count, bool coherent) const {
   rtcInitIntersectContext(&ctx);
   if (coherent) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   rtcOccluded1M(scene_, &ctx, rays, unsigned(count), sizeof(RTCRay));
+}
+
+RTCRayHit intersection_ray(glm::vec3 origin, glm::vec3 dir, float tnear, float tfar, unsigned id) {
+  RTCRayHit rh;
+  rh.ray = occlusion_ray(origin, dir, tnear, tfar, id);
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  return rh;
+}
+
+bool RayScene::intersect(glm::vec3 origin, glm::vec3 dir, float tnear, float tfar,
+                         RayHit& hit) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh = intersection_ray(origin, dir, tnear, tfar);
+  rtcIntersect1(scene_, &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+  hit = hit_of(rh);
+  return true;
+}
+
+void RayScene::intersect(RTCRayHit* rays, size_t count, bool coherent) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  if (coherent) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  rtcIntersect1M(scene_, &ctx, rays, unsigned(count), sizeof(RTCRayHit));
+}
+
+RayHit RayScene::hit_of(const RTCRayHit& rh) const {
+  const Triangles& g = geometries_.at(rh.hit.geomID);
+  const uint32_t prim = rh.hit.primID;
+  RayHit hit;
+  hit.t = rh.ray.tfar;
+  hit.mesh = g.mesh;
+  hit.face = g.face.at(prim);
+  hit.corners = glm::uvec3(g.corners[3 * prim], g.corners[3 * prim + 1], g.corners[3 * prim + 2]);
+  // Embree's u weights the second vertex, v the third.
+  hit.weights = glm::vec3(1.0f - rh.hit.u - rh.hit.v, rh.hit.u, rh.hit.v);
+  return hit;
 }
 
 }  // namespace kiln
