@@ -9,6 +9,7 @@
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 
+#include "baker/graph/derived_cache.h"
 #include "baker/ops/op_context.h"
 
 namespace kiln {
@@ -20,6 +21,11 @@ struct Slot {
   Value value;
   size_t bytes = 0;
   int uses_left = 0;  // consumer links (and root references) not yet taken
+  // Consumer links whose op has not finished: the derived data lives until
+  // then, since the last consumer asks for it after taking its input.
+  std::atomic<int> running_consumers{0};
+  bool root = false;  // keeps its derived data until the evaluation ends
+  DerivedCache derived;
 };
 
 class Run {
@@ -77,9 +83,13 @@ class Run {
       for (size_t in : g_.nodes[n].inputs) {
         consumers_[in].push_back(n);
         ++slots_[in].uses_left;
+        ++slots_[in].running_consumers;
       }
     }
-    for (size_t r : roots_) ++slots_[r].uses_left;
+    for (size_t r : roots_) {
+      ++slots_[r].uses_left;
+      slots_[r].root = true;
+    }
   }
 
   // Hands one use of a producer's result to a consumer: the last use takes
@@ -96,8 +106,8 @@ class Run {
 
   class Inputs : public InputSource {
    public:
-    Inputs(const Graph& g, size_t node, std::vector<Value> values)
-        : g_(g), node_(node), values_(std::move(values)) {}
+    Inputs(const Graph& g, std::vector<Slot>& slots, size_t node, std::vector<Value> values)
+        : g_(g), slots_(slots), node_(node), values_(std::move(values)) {}
     size_t count() const override { return values_.size(); }
     const Value& peek(size_t i) const override { return values_.at(i); }
     Value take(size_t i) override {
@@ -111,9 +121,15 @@ class Run {
     }
     Hash128 hash(size_t i) const override { return g_.nodes[g_.nodes[node_].inputs.at(i)].hash; }
     const std::string& name(size_t i) const override { return g_.nodes[node_].input_names.at(i); }
+    std::shared_ptr<const void> derived(
+        size_t i, std::string_view key, const std::type_info& type,
+        const std::function<std::shared_ptr<const void>()>& make) override {
+      return slots_[g_.nodes[node_].inputs.at(i)].derived.get(key, type, make);
+    }
 
    private:
     const Graph& g_;
+    std::vector<Slot>& slots_;
     size_t node_;
     std::vector<Value> values_;
   };
@@ -134,7 +150,7 @@ class Run {
     Value out;
     bool ok = false;
     try {
-      Inputs inputs(g_, n, std::move(in));
+      Inputs inputs(g_, slots_, n, std::move(in));
       OpContext ctx(node.params, inputs, node.dir, node.id);
       out = node.spec->run(ctx);
       bool present = std::visit([](const auto& p) { return p != nullptr; }, out);
@@ -151,6 +167,9 @@ class Run {
     }
     double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    // Before the consumers are started, so that they see the memory gone.
+    for (size_t p : node.inputs)
+      if (--slots_[p].running_consumers == 0 && !slots_[p].root) slots_[p].derived.clear();
     if (!ok) return;
 
     size_t bytes = value_bytes(out);

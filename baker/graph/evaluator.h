@@ -46,7 +46,9 @@ struct EvalResult {
 
 // Evaluates the nodes `roots` need and returns the roots' values in order.
 // A root listed twice gets the same value twice. Errors stop scheduling new
-// ops; ops already running finish.
+// ops; ops already running finish. Data derived from a result
+// (OpContext::derived) is dropped once the result's consumers have all run,
+// before the ops they start begin; a root's lives until the evaluation ends.
 EvalResult evaluate(const Graph& graph, const std::vector<size_t>& roots, const EvalOptions& opts);
 
 }  // namespace kiln

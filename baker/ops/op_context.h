@@ -1,10 +1,15 @@
 // What an op's run function sees: its parameters (validated, defaults filled
-// in), its inputs, and a way to report errors that name the parameter.
+// in), its inputs, data derived from them that ops share, and a way to report
+// errors that name the parameter.
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <typeinfo>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -37,6 +42,12 @@ class InputSource {
   virtual Hash128 hash(size_t i) const = 0;
   // Name of the declared input that input i was bound to.
   virtual const std::string& name(size_t i) const = 0;
+  // The object stored under `key` for input i's producer, made by `make` for
+  // the first caller; the contract is OpContext::derived's. `type` is the
+  // object's type, so that one key cannot be read as two types.
+  virtual std::shared_ptr<const void> derived(
+      size_t i, std::string_view key, const std::type_info& type,
+      const std::function<std::shared_ptr<const void>()>& make) = 0;
 };
 
 class OpContext {
@@ -78,6 +89,24 @@ class OpContext {
   template <class T>
   std::shared_ptr<const T> share_as(size_t i) const {
     return std::get<std::shared_ptr<T>>(inputs_.peek(i));
+  }
+
+  // Data derived from input i (an Embree scene of a mesh, say) that every op
+  // consuming the same producer shares: the first caller for (the op that
+  // produced input i, `key`) runs `make`, concurrent and later callers of the
+  // same evaluation get the same object. The evaluator drops it once every
+  // consumer of that producer has run (at the end for a root). `make` may run
+  // TBB parallel work. If it throws, the exception reaches the op that ran it
+  // and nothing is stored; the next caller runs `make` again. It should keep
+  // what it needs of the input (a share_as handle, or a copy) rather than
+  // pointers into it: a consumer that take_as()s the input may change it in
+  // place. One key names one type (std::logic_error otherwise).
+  template <class T>
+  std::shared_ptr<const T> derived(size_t input, std::string_view key,
+                                   const std::function<std::shared_ptr<T>()>& make) {
+    std::shared_ptr<const void> p = inputs_.derived(
+        input, key, typeid(T), [&]() -> std::shared_ptr<const void> { return make(); });
+    return std::static_pointer_cast<const T>(p);
   }
 
  private:

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "baker/graph/derived_cache.h"
 #include "baker/graph/graph.h"
 #include "baker/graph/hash.h"
 #include "baker/graph/value.h"
@@ -45,6 +46,14 @@ class TestInputs : public kiln::InputSource {
   kiln::Hash128 hash(size_t i) const override { return entries_.at(i).hash; }
   // The declared input name given to `add`.
   const std::string& name(size_t i) const override { return entries_.at(i).name; }
+  // Made once per (input index, key) and kept while these inputs live, like the evaluator's
+  // cache for one producer.
+  std::shared_ptr<const void> derived(
+      size_t i, std::string_view key, const std::type_info& type,
+      const std::function<std::shared_ptr<const void>()>& make) override {
+    (void)entries_.at(i);  // std::out_of_range past the end, like peek
+    return derived_.get(std::to_string(i) + ":" + std::string(key), type, make);
+  }
 
  private:
   // One bound input.
@@ -55,6 +64,8 @@ class TestInputs : public kiln::InputSource {
   };
   // In the order added.
   std::vector<Entry> entries_;
+  // Keyed by "<input index>:<key>".
+  kiln::DerivedCache derived_;
 };
 
 // Every parameter of `spec` set to its default, as given in the registration.

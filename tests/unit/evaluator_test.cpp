@@ -1,7 +1,8 @@
 // The evaluator's contract on real graphs built from project text: dependency
 // order, running only what the roots need, in-place hand-over of inputs,
 // freeing of intermediates, parallelism, determinism, errors, memory reports,
-// and the node hashes the graph builder computes.
+// data derived from inputs, and the node hashes the graph builder
+// computes.
 //
 // The ops used here are registered by this file (names "test.*"); they record
 // what they saw in a mutex-protected tracker that each test resets.
@@ -20,7 +21,9 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
+#include <tbb/parallel_for.h>
 
+#include "baker/graph/derived_cache.h"
 #include "baker/graph/evaluator.h"
 #include "baker/graph/graph.h"
 #include "baker/ops/op_context.h"
@@ -50,6 +53,14 @@ struct Tracker {
   std::atomic<int> running{0};          // test.slow ops inside their run function
   std::atomic<int> max_running{0};
   std::atomic<bool> failed{false};  // a test.fail op has thrown
+  // test.derived and test.observe:
+  std::map<std::string, int> made;                                 // make calls, by key
+  std::map<std::string, const void*> derived;                      // object each op got, by op id
+  std::map<std::string, std::weak_ptr<const void>> derived_alive;  // by key, last made
+  std::atomic<int> destroyed{0};                                   // derived objects destroyed
+  std::atomic<int> arrived{0};                // test.derived ops that asked for "wait"
+  int arrived_seen_by_make = 0;               // `arrived` when make stopped waiting
+  std::map<std::string, int> destroyed_seen;  // `destroyed` when each test.observe ran
 
   void reset() {
     std::lock_guard lock(mutex);
@@ -58,6 +69,13 @@ struct Tracker {
     running = 0;
     max_running = 0;
     failed = false;
+    made.clear();
+    derived.clear();
+    derived_alive.clear();
+    destroyed = 0;
+    arrived = 0;
+    arrived_seen_by_make = 0;
+    destroyed_seen.clear();
   }
 };
 
@@ -208,12 +226,90 @@ OpSpec slow_spec() {
   return s;
 }
 
+// What test.derived shares: counts its destruction.
+struct Probe {
+  int sum = 0;
+  ~Probe() { ++tracker().destroyed; }
+};
+
+// Asks for the object derived from its input under `key`; make counts its
+// calls and runs TBB work. With key "wait", make first waits (up to 10 s)
+// until `expect` test.derived ops have asked, so that they all wait on it.
+Value run_derived(OpContext& ctx) {
+  const std::string key = ctx.param_string("key");
+  const int expect = ctx.param_int("expect");
+  Tracker& t = tracker();
+  if (key == "wait") ++t.arrived;
+  std::shared_ptr<const Probe> probe = ctx.derived<Probe>(0, key, [&] {
+    if (key == "wait") {
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      while (t.arrived.load() < expect && std::chrono::steady_clock::now() < deadline)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    auto p = std::make_shared<Probe>();
+    std::atomic<int> sum{0};
+    tbb::parallel_for(0, 256, [&](int i) {
+      std::this_thread::sleep_for(std::chrono::microseconds(50));
+      sum += i;
+    });
+    p->sum = sum;
+    std::lock_guard lock(t.mutex);
+    if (key == "wait") t.arrived_seen_by_make = t.arrived.load();
+    ++t.made[key];
+    t.derived_alive[key] = p;
+    return p;
+  });
+  {
+    std::lock_guard lock(t.mutex);
+    t.derived[ctx.op_id()] = probe.get();
+  }
+  if (probe->sum != 255 * 256 / 2) throw OpError("", "make's parallel work went wrong");
+  auto tex = std::make_shared<Texture>(1, 1);
+  record_result(ctx.op_id(), tex);
+  return tex;
+}
+
+OpSpec derived_spec() {
+  OpSpec s;
+  s.name = "test.derived";
+  s.doc = "Shares an object derived from its input.";
+  s.inputs = {{"in", ValueType::texture, false, false}};
+  s.output = ValueType::texture;
+  s.params = {ParamSpec::Text("key", "scene", "Key of the derived object."),
+              ParamSpec::Integer("expect", 1, 1, 64, "Callers make waits for (key \"wait\").")};
+  s.run = run_derived;
+  return s;
+}
+
+// Records how many derived objects had been destroyed when it ran.
+Value run_observe(OpContext& ctx) {
+  {
+    std::lock_guard lock(tracker().mutex);
+    tracker().destroyed_seen[ctx.op_id()] = tracker().destroyed.load();
+  }
+  auto tex = std::make_shared<Texture>(1, 1);
+  record_result(ctx.op_id(), tex);
+  return tex;
+}
+
+OpSpec observe_spec() {
+  OpSpec s;
+  s.name = "test.observe";
+  s.doc = "Notes how many derived objects are gone.";
+  s.inputs = {{"in", ValueType::texture, true, false}};
+  s.output = ValueType::texture;
+  s.run = run_observe;
+  return s;
+}
+
 const OpRegistration source_reg{source_spec()};
 const OpRegistration add_reg{add_spec()};
 const OpRegistration named_reg{named_spec()};
 const OpRegistration inplace_reg{inplace_spec()};
 const OpRegistration fail_reg{fail_spec()};
 const OpRegistration slow_reg{slow_spec()};
+const OpRegistration derived_reg{derived_spec()};
+const OpRegistration observe_reg{observe_spec()};
 
 // ---------------------------------------------------------------------------
 // Helpers.
@@ -725,6 +821,103 @@ TEST_F(Evaluator, NoOpStartsAfterAnErrorOnOneThread) {
   EXPECT_EQ(started_after_failure, 0u);
   EXPECT_EQ(r.ops_needed, b->graph.nodes.size());
   EXPECT_LT(r.stats.size(), r.ops_needed);
+}
+
+// ---------------------------------------------------------------------------
+// Derived data.
+
+TEST_F(Evaluator, ConsumersOfOneProducerShareOneDerivedObject) {
+  // Four threads even on a smaller machine, so that the consumers overlap.
+  tbb::global_control allow(tbb::global_control::max_allowed_parallelism,
+                            size_t(std::max(4, tbb::info::default_concurrency())));
+  // Four consumers ask for one object ("wait", whose make waits until all of
+  // them have asked when there are threads for that), two share another key;
+  // the observer runs after all of them, once `s` is no longer needed.
+  auto graph_for = [](int expect) {
+    std::string ops = R"([
+      {"id": "s", "op": "test.source", "params": {"value": 1}},
+      {"id": "d1", "op": "test.derived", "in": ["s"], "params": {"key": "wait", "expect": %E%}},
+      {"id": "d2", "op": "test.derived", "in": ["s"], "params": {"key": "wait", "expect": %E%}},
+      {"id": "d3", "op": "test.derived", "in": ["s"], "params": {"key": "wait", "expect": %E%}},
+      {"id": "d4", "op": "test.derived", "in": ["s"], "params": {"key": "wait", "expect": %E%}},
+      {"id": "o1", "op": "test.derived", "in": ["s"], "params": {"key": "other"}},
+      {"id": "o2", "op": "test.derived", "in": ["s"], "params": {"key": "other"}},
+      {"id": "j", "op": "test.observe", "in": ["d1", "d2", "d3", "d4", "o1", "o2"]}
+    ])";
+    for (size_t at; (at = ops.find("%E%")) != std::string::npos;)
+      ops.replace(at, 3, std::to_string(expect));
+    return build(ops);
+  };
+  for (int threads : {1, 4}) {
+    auto b = graph_for(threads);
+    const int rounds = threads == 1 ? 1 : 20;
+    for (int round = 0; round < rounds; ++round) {
+      SCOPED_TRACE("threads " + std::to_string(threads) + " round " + std::to_string(round));
+      tracker().reset();
+      Traced t = run(b->graph, {b->node("j")}, threads);
+      ASSERT_TRUE(t.result.errors.empty()) << describe(t.result);
+      Tracker& tr = tracker();
+      std::lock_guard lock(tr.mutex);
+      EXPECT_EQ(tr.made, (std::map<std::string, int>{{"wait", 1}, {"other", 1}}));
+      ASSERT_EQ(tr.derived.size(), 6u);
+      for (const char* id : {"d2", "d3", "d4"}) EXPECT_EQ(tr.derived[id], tr.derived["d1"]) << id;
+      EXPECT_EQ(tr.derived["o2"], tr.derived["o1"]);
+      EXPECT_NE(tr.derived["o1"], tr.derived["d1"]);
+      // Every "wait" consumer asked while make ran.
+      EXPECT_EQ(tr.arrived_seen_by_make, threads);
+      // Both objects were gone before the op after the consumers started...
+      EXPECT_EQ(tr.destroyed_seen.at("j"), 2);
+      // ...and nothing else was made or destroyed.
+      EXPECT_EQ(tr.destroyed.load(), 2);
+      for (const auto& [key, alive] : tr.derived_alive) EXPECT_TRUE(alive.expired()) << key;
+    }
+  }
+}
+
+TEST_F(Evaluator, DerivedDataOfARootLivesUntilTheEvaluationEnds) {
+  auto b = build(R"([
+    {"id": "s", "op": "test.source", "params": {"value": 1}},
+    {"id": "d", "op": "test.derived", "in": ["s"]},
+    {"id": "j", "op": "test.observe", "in": ["d"]}
+  ])");
+  Traced t = run(b->graph, b->nodes({"s", "j"}), 2);
+  ASSERT_TRUE(t.result.errors.empty()) << describe(t.result);
+  std::lock_guard lock(tracker().mutex);
+  EXPECT_EQ(tracker().made["scene"], 1);
+  EXPECT_EQ(tracker().destroyed_seen.at("j"), 0);  // `s` is a root: kept while running
+  EXPECT_EQ(tracker().destroyed.load(), 1);        // but not past the end
+  EXPECT_EQ(t.result.roots.size(), 2u);
+}
+
+TEST(DerivedCache, FailedMakeIsRetriedAndKeysHaveOneType) {
+  DerivedCache cache;
+  int calls = 0;
+  auto failing = [&]() -> std::shared_ptr<const void> {
+    ++calls;
+    throw std::runtime_error("no scene");
+  };
+  EXPECT_THROW(cache.get("k", typeid(int), failing), std::runtime_error);
+  auto good = [&]() -> std::shared_ptr<const void> {
+    ++calls;
+    return std::make_shared<int>(7);
+  };
+  std::shared_ptr<const void> a = cache.get("k", typeid(int), good);
+  std::shared_ptr<const void> b = cache.get("k", typeid(int), good);
+  EXPECT_EQ(calls, 2);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(*std::static_pointer_cast<const int>(a), 7);
+  EXPECT_THROW(cache.get("k", typeid(float), good), std::logic_error);
+  EXPECT_THROW(cache.get("null", typeid(int), [] { return std::shared_ptr<const void>(); }),
+               std::runtime_error);
+  // clear() drops the cache's reference only; the next get makes anew.
+  std::weak_ptr<const void> weak = a;
+  cache.clear();
+  EXPECT_FALSE(weak.expired());
+  a.reset();
+  b.reset();
+  EXPECT_TRUE(weak.expired());
+  cache.get("k", typeid(int), good);
+  EXPECT_EQ(calls, 3);
 }
 
 // ---------------------------------------------------------------------------
