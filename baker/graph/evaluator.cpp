@@ -148,16 +148,19 @@ class Run {
 
     auto t0 = std::chrono::steady_clock::now();
     Value out;
+    std::vector<OpLogLine> log;
     bool ok = false;
     try {
       Inputs inputs(g_, slots_, n, std::move(in));
       OpContext ctx(node.params, inputs, node.dir, node.id);
       out = node.spec->run(ctx);
       bool present = std::visit([](const auto& p) { return p != nullptr; }, out);
-      if (!present || value_type(out) != node.spec->output)
+      if (!present || value_type(out) != node.spec->output) {
         fail(n, "", "the op produced no result of its declared type (internal error)");
-      else
+      } else {
         ok = true;
+        log = ctx.take_log();
+      }
     } catch (const OpError& e) {
       fail(n, e.param(), e.what());
     } catch (const std::bad_alloc&) {
@@ -186,10 +189,9 @@ class Run {
       live_bytes_ += bytes;
       peak_bytes_ = std::max(peak_bytes_, live_bytes_);
       live_bytes_ -= freed_bytes;
-      OpRunStats st{n, ms, bytes, live_bytes_};
-      stats_.push_back(st);
+      stats_.push_back({n, ms, bytes, live_bytes_, std::move(log)});
       ++done_;
-      if (opts_.on_op_done) opts_.on_op_done(st, done_, total_);
+      if (opts_.on_op_done) opts_.on_op_done(stats_.back(), done_, total_);
     }
     for (size_t c : consumers_[n])
       if (--pending_[c] == 0) tasks_.run([this, c] { run_node(c); });

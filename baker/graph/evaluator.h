@@ -11,14 +11,16 @@
 
 #include "baker/graph/graph.h"
 #include "baker/graph/value.h"
+#include "baker/ops/op_context.h"
 
 namespace kiln {
 
 struct OpRunStats {
   size_t node = 0;
-  double ms = 0.0;          // wall time of the op's run function
-  size_t output_bytes = 0;  // memory held by its result
-  size_t live_bytes = 0;    // memory held by all live results when it finished
+  double ms = 0.0;             // wall time of the op's run function
+  size_t output_bytes = 0;     // memory held by its result
+  size_t live_bytes = 0;       // memory held by all live results when it finished
+  std::vector<OpLogLine> log;  // what the op logged (OpContext::log), in call order
 };
 
 struct EvalOptions {

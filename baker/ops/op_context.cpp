@@ -22,6 +22,10 @@ std::filesystem::path OpContext::param_file(const char* name) const {
   return p.is_absolute() ? p : dir_ / p;
 }
 
+void OpContext::log(std::string message, std::string param) {
+  log_.push_back({std::move(param), std::move(message)});
+}
+
 int OpContext::input_index(std::string_view name) const {
   for (size_t i = 0; i < inputs_.count(); ++i)
     if (inputs_.name(i) == name) return int(i);

@@ -1,6 +1,6 @@
 // What an op's run function sees: its parameters (validated, defaults filled
-// in), its inputs, data derived from them that ops share, and a way to report
-// errors that name the parameter.
+// in), its inputs, data derived from them that ops share, and ways to report
+// errors and notes that name the parameter.
 #pragma once
 
 #include <filesystem>
@@ -10,6 +10,7 @@
 #include <string>
 #include <string_view>
 #include <typeinfo>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -29,6 +30,14 @@ class OpError : public std::runtime_error {
 
  private:
   std::string param_;
+};
+
+// A note from an op that is not an error ("412 texels were reached by no
+// ray"): the bake reports it as a warning on the op, or on parameter `param`
+// when that is set.
+struct OpLogLine {
+  std::string param;
+  std::string message;
 };
 
 // Supplies inputs to an op. The evaluator implements it: `take` moves a result
@@ -109,11 +118,20 @@ class OpContext {
     return std::static_pointer_cast<const T>(p);
   }
 
+  // Tells the user something that is not an error; `param` optionally names
+  // the parameter it is about. Lines keep the order of the calls. Not
+  // thread-safe: call it from the op's own thread, not from its parallel
+  // work, which also keeps the order deterministic.
+  void log(std::string message, std::string param = {});
+  // The lines logged so far, moved out (the evaluator takes them after the run).
+  std::vector<OpLogLine> take_log() { return std::exchange(log_, {}); }
+
  private:
   const nlohmann::json& params_;
   InputSource& inputs_;
   std::filesystem::path dir_;
   std::string id_;
+  std::vector<OpLogLine> log_;
 };
 
 }  // namespace kiln

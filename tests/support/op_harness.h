@@ -78,10 +78,11 @@ inline nlohmann::json default_params(const kiln::OpSpec& spec) {
 // Runs registered op `op_name` with its defaults updated by `overrides`, every value validated and
 // made canonical by kiln::canonical_param as when building a project graph (std::invalid_argument
 // with the message otherwise, also for an unknown parameter). The op sees `op_id` as its id
-// (`op_name` when empty) and "." as its project directory. A missing op adds a test failure and
-// throws std::runtime_error.
+// (`op_name` when empty) and "." as its project directory; what it logs goes to `log` when given.
+// A missing op adds a test failure and throws std::runtime_error.
 inline kiln::Value run_op(const std::string& op_name, const nlohmann::json& overrides,
-                          TestInputs& inputs, const std::string& op_id = {}) {
+                          TestInputs& inputs, const std::string& op_id = {},
+                          std::vector<kiln::OpLogLine>* log = nullptr) {
   const kiln::OpSpec* spec = kiln::Registry::global().find(op_name);
   if (!spec) {
     ADD_FAILURE() << "op " << op_name << " is not registered";
@@ -107,7 +108,9 @@ inline kiln::Value run_op(const std::string& op_name, const nlohmann::json& over
     params[p.name] = std::move(value);
   }
   kiln::OpContext ctx(params, inputs, ".", op_id.empty() ? op_name : op_id);
-  return spec->run(ctx);
+  kiln::Value out = spec->run(ctx);
+  if (log) *log = ctx.take_log();
+  return out;
 }
 
 }  // namespace kiln::test

@@ -1,7 +1,7 @@
 // The evaluator's contract on real graphs built from project text: dependency
 // order, running only what the roots need, in-place hand-over of inputs,
 // freeing of intermediates, parallelism, determinism, errors, memory reports,
-// data derived from inputs, and the node hashes the graph builder
+// op logs, data derived from inputs, and the node hashes the graph builder
 // computes.
 //
 // The ops used here are registered by this file (names "test.*"); they record
@@ -226,6 +226,27 @@ OpSpec slow_spec() {
   return s;
 }
 
+// A 1x1 texture; logs two lines (the second about `value`), then fails when `fail`.
+Value run_log(OpContext& ctx) {
+  ctx.log("first note");
+  ctx.log("second note", "value");
+  if (ctx.param_bool("fail")) throw OpError("", "failed after logging");
+  auto tex = std::make_shared<Texture>(1, 1);
+  record_result(ctx.op_id(), tex);
+  return tex;
+}
+
+OpSpec log_spec() {
+  OpSpec s;
+  s.name = "test.log";
+  s.doc = "Logs two lines.";
+  s.output = ValueType::texture;
+  s.params = {ParamSpec::Integer("value", 0, 0, 65535, "Named by the second line."),
+              ParamSpec::Boolean("fail", false, "Throw after logging.")};
+  s.run = run_log;
+  return s;
+}
+
 // What test.derived shares: counts its destruction.
 struct Probe {
   int sum = 0;
@@ -308,6 +329,7 @@ const OpRegistration named_reg{named_spec()};
 const OpRegistration inplace_reg{inplace_spec()};
 const OpRegistration fail_reg{fail_spec()};
 const OpRegistration slow_reg{slow_spec()};
+const OpRegistration log_reg{log_spec()};
 const OpRegistration derived_reg{derived_spec()};
 const OpRegistration observe_reg{observe_spec()};
 
@@ -821,6 +843,51 @@ TEST_F(Evaluator, NoOpStartsAfterAnErrorOnOneThread) {
   EXPECT_EQ(started_after_failure, 0u);
   EXPECT_EQ(r.ops_needed, b->graph.nodes.size());
   EXPECT_LT(r.stats.size(), r.ops_needed);
+}
+
+// ---------------------------------------------------------------------------
+// Op logs.
+
+TEST_F(Evaluator, OpLogLinesComeOutInOrderWithTheirParameter) {
+  auto b = build(R"([
+    {"id": "s", "op": "test.source", "params": {"value": 1}},
+    {"id": "l", "op": "test.log"},
+    {"id": "j", "op": "test.add", "in": ["s", "l"]}
+  ])");
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    tracker().reset();
+    Traced t = run(b->graph, {b->node("j")}, threads);
+    ASSERT_TRUE(t.result.errors.empty()) << describe(t.result);
+    ASSERT_EQ(t.result.stats.size(), 3u);
+    for (const OpRunStats& st : t.result.stats) {
+      if (st.node != b->node("l")) {
+        EXPECT_TRUE(st.log.empty()) << b->graph.nodes[st.node].id;
+        continue;
+      }
+      ASSERT_EQ(st.log.size(), 2u);
+      EXPECT_EQ(st.log[0].param, "");
+      EXPECT_EQ(st.log[0].message, "first note");
+      EXPECT_EQ(st.log[1].param, "value");
+      EXPECT_EQ(st.log[1].message, "second note");
+    }
+    // on_op_done sees the lines too.
+    auto it = std::find_if(t.reported.begin(), t.reported.end(),
+                           [&](const OpRunStats& st) { return st.node == b->node("l"); });
+    ASSERT_NE(it, t.reported.end());
+    EXPECT_EQ(it->log.size(), 2u);
+  }
+}
+
+TEST_F(Evaluator, LogOfAFailingOpIsNotReportedAsASuccess) {
+  auto b = build(R"([
+    {"id": "l", "op": "test.log", "params": {"fail": true}}
+  ])");
+  Traced t = run(b->graph, {b->node("l")}, 1);
+  ASSERT_EQ(t.result.errors.size(), 1u) << describe(t.result);
+  EXPECT_EQ(t.result.errors[0].message, "failed after logging");
+  EXPECT_TRUE(t.result.stats.empty());
+  EXPECT_TRUE(t.reported.empty());
 }
 
 // ---------------------------------------------------------------------------
