@@ -150,16 +150,23 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     };
   }
   EvalResult result = evaluate(graph, roots, eo);
-  for (const OpRunStats& st : result.stats) {
+  // The op's pointer, or its parameter's when the report is about one.
+  auto pointer_of_op = [&](const GraphNode& n, const std::string& param) {
+    return param.empty() ? n.pointer : json_pointer_append(n.pointer + "/params", param);
+  };
+  // Ops that succeeded keep their notes even when another op failed.
+  for (OpRunStats& st : result.stats) {
     const GraphNode& n = graph.nodes[st.node];
-    report.ops.push_back({n.id, n.spec->name, n.hash.hex(), st.ms, st.output_bytes, st.live_bytes});
+    for (const OpLogLine& line : st.log)
+      diags.warning(*project.docs[n.doc], pointer_of_op(n, line.param), n.id,
+                    fmt::format("{}: {}", n.spec->name, line.message));
+    report.ops.push_back({n.id, n.spec->name, n.hash.hex(), st.ms, st.output_bytes, st.live_bytes,
+                          std::move(st.log)});
   }
   report.peak_bytes = result.peak_bytes;
   for (const EvalError& e : result.errors) {
     const GraphNode& n = graph.nodes[e.node];
-    std::string ptr =
-        e.param.empty() ? n.pointer : json_pointer_append(n.pointer + "/params", e.param);
-    diags.error(*project.docs[n.doc], ptr, n.id,
+    diags.error(*project.docs[n.doc], pointer_of_op(n, e.param), n.id,
                 fmt::format("{} failed: {}", n.spec->name, e.message));
   }
   if (!result.errors.empty()) return report;
@@ -380,7 +387,13 @@ nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_
              {"ms", o.ms},
              {"output_bytes", o.output_bytes},
              {"peak_bytes", o.peak_bytes},
+             {"log", json::array()},
              {"project", r.project}};
+      for (const OpLogLine& line : o.log) {
+        json l{{"message", line.message}};
+        if (!line.param.empty()) l["param"] = line.param;
+        j["log"].push_back(l);
+      }
       ops.push_back(j);
       all_ops.push_back(j);
     }

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "baker/graph/graph.h"
+#include "baker/ops/op_context.h"
 #include "formats/gltf/gltf_writer.h"
 #include "formats/project/diagnostics.h"
 
@@ -47,6 +48,8 @@ struct OpReport {
   double ms = 0.0;
   size_t output_bytes = 0;
   size_t peak_bytes = 0;  // result memory live when the op finished
+  // What the op logged, in order; each line is also a warning in the diagnostics.
+  std::vector<OpLogLine> log;
 };
 
 struct FileReport {
