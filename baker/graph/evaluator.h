@@ -11,14 +11,16 @@
 
 #include "baker/graph/graph.h"
 #include "baker/graph/value.h"
+#include "baker/ops/op_context.h"
 
 namespace kiln {
 
 struct OpRunStats {
   size_t node = 0;
-  double ms = 0.0;          // wall time of the op's run function
-  size_t output_bytes = 0;  // memory held by its result
-  size_t live_bytes = 0;    // memory held by all live results when it finished
+  double ms = 0.0;             // wall time of the op's run function
+  size_t output_bytes = 0;     // memory held by its result
+  size_t live_bytes = 0;       // memory held by all live results when it finished
+  std::vector<OpLogLine> log;  // what the op logged (OpContext::log), in call order
 };
 
 struct EvalOptions {
@@ -46,7 +48,9 @@ struct EvalResult {
 
 // Evaluates the nodes `roots` need and returns the roots' values in order.
 // A root listed twice gets the same value twice. Errors stop scheduling new
-// ops; ops already running finish.
+// ops; ops already running finish. Data derived from a result
+// (OpContext::derived) is dropped once the result's consumers have all run,
+// before the ops they start begin; a root's lives until the evaluation ends.
 EvalResult evaluate(const Graph& graph, const std::vector<size_t>& roots, const EvalOptions& opts);
 
 }  // namespace kiln

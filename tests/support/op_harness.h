@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "baker/graph/derived_cache.h"
 #include "baker/graph/graph.h"
 #include "baker/graph/hash.h"
 #include "baker/graph/value.h"
@@ -45,6 +46,14 @@ class TestInputs : public kiln::InputSource {
   kiln::Hash128 hash(size_t i) const override { return entries_.at(i).hash; }
   // The declared input name given to `add`.
   const std::string& name(size_t i) const override { return entries_.at(i).name; }
+  // Made once per (input index, key) and kept while these inputs live, like the evaluator's
+  // cache for one producer.
+  std::shared_ptr<const void> derived(
+      size_t i, std::string_view key, const std::type_info& type,
+      const std::function<std::shared_ptr<const void>()>& make) override {
+    (void)entries_.at(i);  // std::out_of_range past the end, like peek
+    return derived_.get(std::to_string(i) + ":" + std::string(key), type, make);
+  }
 
  private:
   // One bound input.
@@ -55,6 +64,8 @@ class TestInputs : public kiln::InputSource {
   };
   // In the order added.
   std::vector<Entry> entries_;
+  // Keyed by "<input index>:<key>".
+  kiln::DerivedCache derived_;
 };
 
 // Every parameter of `spec` set to its default, as given in the registration.
@@ -67,10 +78,11 @@ inline nlohmann::json default_params(const kiln::OpSpec& spec) {
 // Runs registered op `op_name` with its defaults updated by `overrides`, every value validated and
 // made canonical by kiln::canonical_param as when building a project graph (std::invalid_argument
 // with the message otherwise, also for an unknown parameter). The op sees `op_id` as its id
-// (`op_name` when empty) and "." as its project directory. A missing op adds a test failure and
-// throws std::runtime_error.
+// (`op_name` when empty) and "." as its project directory; what it logs goes to `log` when given.
+// A missing op adds a test failure and throws std::runtime_error.
 inline kiln::Value run_op(const std::string& op_name, const nlohmann::json& overrides,
-                          TestInputs& inputs, const std::string& op_id = {}) {
+                          TestInputs& inputs, const std::string& op_id = {},
+                          std::vector<kiln::OpLogLine>* log = nullptr) {
   const kiln::OpSpec* spec = kiln::Registry::global().find(op_name);
   if (!spec) {
     ADD_FAILURE() << "op " << op_name << " is not registered";
@@ -96,7 +108,9 @@ inline kiln::Value run_op(const std::string& op_name, const nlohmann::json& over
     params[p.name] = std::move(value);
   }
   kiln::OpContext ctx(params, inputs, ".", op_id.empty() ? op_name : op_id);
-  return spec->run(ctx);
+  kiln::Value out = spec->run(ctx);
+  if (log) *log = ctx.take_log();
+  return out;
 }
 
 }  // namespace kiln::test
