@@ -289,13 +289,12 @@ bool bake_sample(const std::vector<const Mesh*>& high, const RayScene& scene, co
 }
 
 // One pass of gutter dilation: every empty texel with a filled 8-neighbour
-// takes their mean. Reads `filled`/`values`, writes the next state.
-size_t dilate_once(int w, int h, bool vectors, const std::vector<uint8_t>& filled,
-                   const std::vector<glm::vec4>& values, std::vector<uint8_t>& next_filled,
-                   std::vector<glm::vec4>& next_values) {
-  next_filled = filled;
-  next_values = values;
-  std::vector<size_t> row_count(size_t(h), 0);
+// takes their mean. All texels of a pass read the state before it (the new
+// values are gathered per row, then written), so the result does not depend
+// on the order rows run in; only the gutter's border is held twice.
+size_t dilate_once(int w, int h, bool vectors, std::vector<uint8_t>& filled,
+                   std::vector<glm::vec4>& values) {
+  std::vector<std::vector<std::pair<size_t, glm::vec4>>> rows(static_cast<size_t>(h));
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 16), [&](const tbb::blocked_range<int>& r) {
     for (int y = r.begin(); y != r.end(); ++y)
       for (int x = 0; x < w; ++x) {
@@ -315,13 +314,17 @@ size_t dilate_once(int w, int h, bool vectors, const std::vector<uint8_t>& fille
         if (count == 0) continue;
         glm::vec4 v = sum / float(count);
         if (vectors) v = glm::vec4(safe_normalize(glm::vec3(v), glm::vec3(0.0f, 0.0f, 1.0f)), 0.0f);
-        next_values[i] = v;
-        next_filled[i] = 1;
-        ++row_count[size_t(y)];
+        rows[size_t(y)].push_back({i, v});
       }
   });
   size_t total = 0;
-  for (size_t c : row_count) total += c;
+  for (const auto& row : rows) {
+    for (const auto& [i, v] : row) {
+      values[i] = v;
+      filled[i] = 1;
+    }
+    total += row.size();
+  }
   return total;
 }
 
@@ -453,15 +456,11 @@ Texture bake_map(const Mesh& low, const Mesh* cage, const std::vector<const Mesh
     }
   }
 
-  std::vector<uint8_t> filled(texels), next_filled;
-  for (size_t i = 0; i < texels; ++i) filled[i] = state[i] != 0;
-  std::vector<glm::vec4> next_values;
+  std::vector<uint8_t>& filled = state;  // any non-zero state is filled from here on
   for (int pass = 0; pass < o.dilation; ++pass) {
-    const size_t n = dilate_once(w, h, vectors, filled, values, next_filled, next_values);
+    const size_t n = dilate_once(w, h, vectors, filled, values);
     if (n == 0) break;
     st.dilated_texels += n;
-    filled.swap(next_filled);
-    values.swap(next_values);
   }
 
   Texture out(w, h);
