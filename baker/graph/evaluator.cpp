@@ -42,7 +42,8 @@ class Run {
       // a task started here may already have made a consumer ready, and
       // that consumer is started by its producer, not a second time here.
       for (size_t n = 0; n < g_.nodes.size(); ++n)
-        if (needed_[n] && g_.nodes[n].inputs.empty()) tasks_.run([this, n] { run_node(n); });
+        if (needed_[n] && (g_.nodes[n].inputs.empty() || loaded_[n]))
+          tasks_.run([this, n] { run_node(n); });
       tasks_.wait();
     });
     return finish();
@@ -54,6 +55,8 @@ class Run {
   const EvalOptions& opts_;
   std::vector<Slot> slots_;
   std::vector<char> needed_;
+  std::vector<std::optional<CachedResult>> loaded_;  // found in the cache by plan()
+  std::vector<double> load_ms_;
   std::vector<std::atomic<int>> pending_;       // inputs not yet produced
   std::vector<std::vector<size_t>> consumers_;  // one entry per link
   tbb::task_group tasks_;
@@ -69,16 +72,33 @@ class Run {
   void plan() {
     size_t n_nodes = g_.nodes.size();
     needed_.assign(n_nodes, 0);
+    loaded_.assign(n_nodes, std::nullopt);
+    load_ms_.assign(n_nodes, 0.0);
     for (size_t r : roots_) needed_[r] = 1;
-    // Nodes are in topological order, so one backward sweep finds all inputs.
-    for (size_t n = n_nodes; n-- > 0;)
-      if (needed_[n])
-        for (size_t in : g_.nodes[n].inputs) needed_[in] = 1;
+    // Nodes are in topological order, so one backward sweep finds all inputs:
+    // every consumer of a node has been visited, and so has decided whether it
+    // needs the node, before the node itself. A node found in the cache needs
+    // nothing.
+    for (size_t n = n_nodes; n-- > 0;) {
+      if (!needed_[n]) continue;
+      if (opts_.cache) {
+        auto t0 = std::chrono::steady_clock::now();
+        loaded_[n] = opts_.cache->load(g_.nodes[n].hash);
+        if (loaded_[n] && value_type(loaded_[n]->value) != g_.nodes[n].spec->output)
+          loaded_[n].reset();
+        load_ms_[n] =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count();
+        if (loaded_[n]) continue;
+      }
+      for (size_t in : g_.nodes[n].inputs) needed_[in] = 1;
+    }
     pending_ = std::vector<std::atomic<int>>(n_nodes);
     consumers_.assign(n_nodes, {});
     for (size_t n = 0; n < n_nodes; ++n) {
       if (!needed_[n]) continue;
       ++total_;
+      if (loaded_[n]) continue;
       pending_[n] = int(g_.nodes[n].inputs.size());
       for (size_t in : g_.nodes[n].inputs) {
         consumers_[in].push_back(n);
@@ -141,39 +161,49 @@ class Run {
       std::lock_guard lock(report_mutex_);
       opts_.on_op_start(n, done_, total_);
     }
-    std::vector<Value> in;
-    in.reserve(node.inputs.size());
-    size_t freed_bytes = 0;  // inputs whose last use this is, gone after the run
-    for (size_t p : node.inputs) freed_bytes += acquire(p, in);
-
-    auto t0 = std::chrono::steady_clock::now();
     Value out;
     std::vector<OpLogLine> log;
-    bool ok = false;
-    try {
-      Inputs inputs(g_, slots_, n, std::move(in));
-      OpContext ctx(node.params, inputs, node.dir, node.id);
-      out = node.spec->run(ctx);
-      bool present = std::visit([](const auto& p) { return p != nullptr; }, out);
-      if (!present || value_type(out) != node.spec->output) {
-        fail(n, "", "the op produced no result of its declared type (internal error)");
-      } else {
-        ok = true;
-        log = ctx.take_log();
+    double ms = 0.0;
+    size_t freed_bytes = 0;  // inputs whose last use this is, gone after the run
+    const bool cached = loaded_[n].has_value();
+    if (cached) {
+      out = std::move(loaded_[n]->value);
+      log = std::move(loaded_[n]->log);
+      loaded_[n].reset();
+      ms = load_ms_[n];
+    } else {
+      std::vector<Value> in;
+      in.reserve(node.inputs.size());
+      for (size_t p : node.inputs) freed_bytes += acquire(p, in);
+
+      auto t0 = std::chrono::steady_clock::now();
+      bool ok = false;
+      try {
+        Inputs inputs(g_, slots_, n, std::move(in));
+        OpContext ctx(node.params, inputs, node.dir, node.id);
+        out = node.spec->run(ctx);
+        bool present = std::visit([](const auto& p) { return p != nullptr; }, out);
+        if (!present || value_type(out) != node.spec->output) {
+          fail(n, "", "the op produced no result of its declared type (internal error)");
+        } else {
+          ok = true;
+          log = ctx.take_log();
+        }
+      } catch (const OpError& e) {
+        fail(n, e.param(), e.what());
+      } catch (const std::bad_alloc&) {
+        fail(n, "", "out of memory");
+      } catch (const std::exception& e) {
+        fail(n, "", e.what());
       }
-    } catch (const OpError& e) {
-      fail(n, e.param(), e.what());
-    } catch (const std::bad_alloc&) {
-      fail(n, "", "out of memory");
-    } catch (const std::exception& e) {
-      fail(n, "", e.what());
+      ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      // Before the consumers are started, so that they see the memory gone.
+      for (size_t p : node.inputs)
+        if (--slots_[p].running_consumers == 0 && !slots_[p].root) slots_[p].derived.clear();
+      if (!ok) return;
+      // Stored before any consumer can take the value and change it in place.
+      if (opts_.cache) opts_.cache->store(node.hash, CachedResult{out, log});
     }
-    double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    // Before the consumers are started, so that they see the memory gone.
-    for (size_t p : node.inputs)
-      if (--slots_[p].running_consumers == 0 && !slots_[p].root) slots_[p].derived.clear();
-    if (!ok) return;
 
     size_t bytes = value_bytes(out);
     {
@@ -189,7 +219,7 @@ class Run {
       live_bytes_ += bytes;
       peak_bytes_ = std::max(peak_bytes_, live_bytes_);
       live_bytes_ -= freed_bytes;
-      stats_.push_back({n, ms, bytes, live_bytes_, std::move(log)});
+      stats_.push_back({n, ms, bytes, live_bytes_, std::move(log), cached});
       ++done_;
       if (opts_.on_op_done) opts_.on_op_done(stats_.back(), done_, total_);
     }

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,25 @@ struct OpRunStats {
   size_t output_bytes = 0;     // memory held by its result
   size_t live_bytes = 0;       // memory held by all live results when it finished
   std::vector<OpLogLine> log;  // what the op logged (OpContext::log), in call order
+  bool cached = false;         // loaded from the result cache instead of run (ms: the load)
+};
+
+// A result as a cache keeps it: the value and what its op logged.
+struct CachedResult {
+  Value value;
+  std::vector<OpLogLine> log;
+};
+
+// Where evaluate() looks for an op's result, by the op's content hash, before
+// running it, and stores what it ran. Called from many threads at once.
+class ResultCache {
+ public:
+  virtual ~ResultCache() = default;
+  // The result stored under `op_hash`, or nothing (absent, unreadable or
+  // corrupt: the cache warns about those itself).
+  virtual std::optional<CachedResult> load(const Hash128& op_hash) = 0;
+  // Stores a result; failures are the cache's to report, never the bake's.
+  virtual void store(const Hash128& op_hash, const CachedResult& result) = 0;
 };
 
 struct EvalOptions {
@@ -30,6 +50,9 @@ struct EvalOptions {
   std::function<void(const OpRunStats&, size_t done, size_t total)> on_op_done;
   // Called before each op starts (serialised), with the counts so far.
   std::function<void(size_t node, size_t done, size_t total)> on_op_start;
+  // Results are loaded from here when present (their inputs are then not
+  // evaluated for their sake) and stored after each op runs. Null: none.
+  ResultCache* cache = nullptr;
 };
 
 struct EvalError {

@@ -990,6 +990,117 @@ TEST(DerivedCache, FailedMakeIsRetriedAndKeysHaveOneType) {
 // ---------------------------------------------------------------------------
 // Memory reports.
 
+// ---------------------------------------------------------------------------
+// Result cache.
+
+// A ResultCache in memory that counts its calls; values are stored as deep
+// copies, as a cache on disk would give them back.
+class MemoryCache : public ResultCache {
+ public:
+  std::optional<CachedResult> load(const Hash128& h) override {
+    std::lock_guard lock(mutex);
+    ++loads;
+    auto it = entries.find(h);
+    if (it == entries.end()) return std::nullopt;
+    return CachedResult{clone_value(it->second.value), it->second.log};
+  }
+  void store(const Hash128& h, const CachedResult& r) override {
+    std::lock_guard lock(mutex);
+    ++stores;
+    entries[h] = CachedResult{clone_value(r.value), r.log};
+  }
+  std::mutex mutex;
+  std::map<Hash128, CachedResult> entries;
+  int loads = 0;
+  int stores = 0;
+};
+
+EvalResult run_cached(const Graph& g, const std::vector<size_t>& roots, int threads,
+                      ResultCache& cache) {
+  EvalOptions opts;
+  opts.threads = threads;
+  opts.cache = &cache;
+  return evaluate(g, roots, opts);
+}
+
+TEST_F(Evaluator, ASecondEvaluationLoadsTheRootsAndRunsNothing) {
+  const char* ops = R"([
+    {"id": "a", "op": "test.source", "params": {"value": 1}},
+    {"id": "b", "op": "test.source", "params": {"value": 2}},
+    {"id": "c", "op": "test.add", "in": ["a", "b"], "params": {"bias": 10}},
+    {"id": "d", "op": "test.add", "in": ["c"], "params": {"bias": 100}}
+  ])";
+  auto b = build(ops);
+  for (int threads : {1, 3}) {
+    SCOPED_TRACE(threads);
+    MemoryCache cache;
+    tracker().reset();
+    EvalResult cold = run_cached(b->graph, {b->node("d")}, threads, cache);
+    ASSERT_TRUE(cold.errors.empty()) << describe(cold);
+    EXPECT_EQ(ran_ids(), (std::set<std::string>{"a", "b", "c", "d"}));
+    EXPECT_EQ(cache.stores, 4);
+    for (const OpRunStats& st : cold.stats) EXPECT_FALSE(st.cached);
+
+    tracker().reset();
+    EvalResult warm = run_cached(b->graph, {b->node("d")}, threads, cache);
+    ASSERT_TRUE(warm.errors.empty()) << describe(warm);
+    EXPECT_TRUE(ran_ids().empty());
+    // Only the root was looked up: its inputs are not needed.
+    ASSERT_EQ(warm.stats.size(), 1u);
+    EXPECT_TRUE(warm.stats[0].cached);
+    EXPECT_EQ(warm.ops_needed, 1u);
+    EXPECT_EQ(tex(warm.roots[0]).rgba, tex(cold.roots[0]).rgba);
+    EXPECT_EQ(cache.stores, 4);
+  }
+}
+
+TEST_F(Evaluator, AChangedParameterRerunsOnlyThatOpAndItsDownstream) {
+  MemoryCache cache;
+  auto before = build(R"([
+    {"id": "a", "op": "test.source", "params": {"value": 1}},
+    {"id": "b", "op": "test.source", "params": {"value": 2}},
+    {"id": "c", "op": "test.add", "in": ["a"], "params": {"bias": 10}},
+    {"id": "d", "op": "test.add", "in": ["c", "b"], "params": {"bias": 100}}
+  ])");
+  ASSERT_TRUE(run_cached(before->graph, {before->node("d")}, 2, cache).errors.empty());
+  auto after = build(R"([
+    {"id": "a", "op": "test.source", "params": {"value": 1}},
+    {"id": "b", "op": "test.source", "params": {"value": 5}},
+    {"id": "c", "op": "test.add", "in": ["a"], "params": {"bias": 10}},
+    {"id": "d", "op": "test.add", "in": ["c", "b"], "params": {"bias": 100}}
+  ])");
+  tracker().reset();
+  EvalResult r = run_cached(after->graph, {after->node("d")}, 2, cache);
+  ASSERT_TRUE(r.errors.empty()) << describe(r);
+  EXPECT_EQ(ran_ids(), (std::set<std::string>{"b", "d"}));
+  std::map<std::string, bool> cached;
+  for (const OpRunStats& st : r.stats) cached[after->graph.nodes[st.node].id] = st.cached;
+  EXPECT_EQ(cached, (std::map<std::string, bool>{{"b", false}, {"c", true}, {"d", false}}));
+  EXPECT_EQ(first_channel(r.roots[0]), 1 + 10 + 5 + 100);
+}
+
+TEST_F(Evaluator, CachedResultsKeepTheirLogAndAWrongTypeIsAMiss) {
+  MemoryCache cache;
+  auto b = build(R"([
+    {"id": "l", "op": "test.log"}
+  ])");
+  EvalResult cold = run_cached(b->graph, {b->node("l")}, 1, cache);
+  ASSERT_TRUE(cold.errors.empty()) << describe(cold);
+  ASSERT_EQ(cold.stats.back().log.size(), 2u);
+  EvalResult warm = run_cached(b->graph, {b->node("l")}, 1, cache);
+  ASSERT_EQ(warm.stats.size(), 1u);
+  EXPECT_TRUE(warm.stats[0].cached);
+  ASSERT_EQ(warm.stats[0].log.size(), cold.stats.back().log.size());
+  EXPECT_EQ(warm.stats[0].log[0].message, cold.stats.back().log[0].message);
+  // An entry of another type under the op's hash is ignored and replaced.
+  cache.entries[b->hash("l")].value = std::make_shared<Mesh>();
+  tracker().reset();
+  EvalResult again = run_cached(b->graph, {b->node("l")}, 1, cache);
+  ASSERT_TRUE(again.errors.empty()) << describe(again);
+  EXPECT_EQ(ran_ids(), (std::set<std::string>{"l"}));
+  EXPECT_EQ(value_type(cache.entries[b->hash("l")].value), ValueType::texture);
+}
+
 TEST_F(Evaluator, ReportsResultAndLiveMemory) {
   auto b = build(R"([
     {"id": "big", "op": "test.source", "params": {"value": 1, "side": 16}},
