@@ -134,6 +134,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
 
   EvalOptions eo;
   eo.threads = opts.threads;
+  eo.cache = opts.cache;
   if (opts.on_progress) {
     eo.on_op_start = [&](size_t n, size_t done, size_t total) {
       BakeProgress p;
@@ -161,7 +162,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
       diags.warning(*project.docs[n.doc], pointer_of_op(n, line.param), n.id,
                     fmt::format("{}: {}", n.spec->name, line.message));
     report.ops.push_back({n.id, n.spec->name, n.hash.hex(), st.ms, st.output_bytes, st.live_bytes,
-                          std::move(st.log)});
+                          std::move(st.log), st.cached});
   }
   report.peak_bytes = result.peak_bytes;
   for (const EvalError& e : result.errors) {
@@ -344,14 +345,17 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
   }
   report.scene_bounds = bounds_of(scene);
   for (const OutputFile& f : files) {
+    bool written = false;
     try {
-      write_file_atomic(f.path, f.bytes);
+      // An output that already holds these bytes keeps its modification
+      // time, so tools downstream of a bake see nothing changed.
+      written = write_file_if_changed(f.path, f.bytes);
     } catch (const std::exception& e) {
       diags.file_error(f.path.string(), e.what());
       return report;
     }
     if (opts.claimed_paths) opts.claimed_paths->insert(fs::absolute(f.path).lexically_normal());
-    FileReport fr{f.path, f.bytes.size()};
+    FileReport fr{f.path, f.bytes.size(), written};
     if (f.export_index == kPackFile)
       report.pack = fr;
     else if (f.export_index == kSceneFile)
@@ -365,6 +369,10 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
 }
 
 namespace {
+
+nlohmann::json file_json(const FileReport& f) {
+  return {{"path", f.path.string()}, {"bytes", f.bytes}, {"written", f.written}};
+}
 
 nlohmann::json bounds_json(const PreviewBounds& b) {
   return {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}};
@@ -387,6 +395,7 @@ nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_
              {"ms", o.ms},
              {"output_bytes", o.output_bytes},
              {"peak_bytes", o.peak_bytes},
+             {"cached", o.cached},
              {"log", json::array()},
              {"project", r.project}};
       for (const OpLogLine& line : o.log) {
@@ -400,8 +409,7 @@ nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_
     json exports = json::array();
     for (const ExportReport& e : r.exports) {
       json files = json::array();
-      for (const FileReport& f : e.files)
-        files.push_back({{"path", f.path.string()}, {"bytes", f.bytes}});
+      for (const FileReport& f : e.files) files.push_back(file_json(f));
       json j{{"name", e.name}, {"files", files}, {"project", r.project}};
       if (e.bounds.valid) j["bounds"] = bounds_json(e.bounds);
       exports.push_back(j);
@@ -411,11 +419,10 @@ nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_
     json pj{{"name", r.project}, {"file", r.file.string()},    {"ok", r.ok},
             {"ms", r.ms},        {"peak_bytes", r.peak_bytes}, {"ops", ops},
             {"exports", exports}};
-    if (r.ok) pj["pack"] = {{"path", r.pack.path.string()}, {"bytes", r.pack.bytes}};
+    if (r.ok) pj["pack"] = file_json(r.pack);
     if (r.ok && !r.scene.empty()) {
       json files = json::array();
-      for (const FileReport& f : r.scene)
-        files.push_back({{"path", f.path.string()}, {"bytes", f.bytes}});
+      for (const FileReport& f : r.scene) files.push_back(file_json(f));
       pj["scene"] = {{"path", r.scene.front().path.string()}, {"files", files}};
       if (r.scene_bounds.valid) pj["scene"]["bounds"] = bounds_json(r.scene_bounds);
     }

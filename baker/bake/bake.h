@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "baker/graph/evaluator.h"
 #include "baker/graph/graph.h"
 #include "baker/ops/op_context.h"
 #include "formats/gltf/gltf_writer.h"
@@ -39,6 +40,9 @@ struct BakeOptions {
   // whether `.gltf` files (with `.bin` and PNGs) are written beside the `.glb`.
   GltfWriteOptions preview;
   bool gltf_files = false;
+  // Op results are looked up here first and stored after running; null
+  // bakes everything.
+  ResultCache* cache = nullptr;
 };
 
 struct OpReport {
@@ -50,11 +54,13 @@ struct OpReport {
   size_t peak_bytes = 0;  // result memory live when the op finished
   // What the op logged, in order; each line is also a warning in the diagnostics.
   std::vector<OpLogLine> log;
+  bool cached = false;  // loaded from the cache, not run
 };
 
 struct FileReport {
   std::filesystem::path path;
   uint64_t bytes = 0;
+  bool written = true;  // false: the file already held these bytes and was left alone
 };
 
 // Bounds of a preview's positions, as a viewer places them.

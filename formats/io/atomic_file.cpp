@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -54,6 +55,27 @@ void write_file_atomic(const std::filesystem::path& path, std::span<const uint8_
     ::unlink(tmp.c_str());
     throw std::runtime_error(path.string() + ": cannot replace file: " + why);
   }
+}
+
+bool write_file_if_changed(const std::filesystem::path& path, std::span<const uint8_t> bytes) {
+  std::error_code ec;
+  const uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec && size == bytes.size()) {
+    // Compared in blocks, so a large output costs no second copy in memory.
+    std::ifstream in(path, std::ios::binary);
+    std::vector<char> block(size_t(1) << 20);
+    size_t at = 0;
+    bool same = bool(in);
+    while (same && at < bytes.size()) {
+      const size_t n = std::min(block.size(), bytes.size() - at);
+      same = bool(in.read(block.data(), std::streamsize(n))) &&
+             std::memcmp(block.data(), bytes.data() + at, n) == 0;
+      at += n;
+    }
+    if (same) return false;
+  }
+  write_file_atomic(path, bytes);
+  return true;
 }
 
 void write_file_atomic(const std::filesystem::path& path, const std::string& text) {

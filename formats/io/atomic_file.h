@@ -14,6 +14,10 @@ namespace kiln {
 // parent directory. Throws std::runtime_error naming the path on failure.
 void write_file_atomic(const std::filesystem::path& path, std::span<const uint8_t> bytes);
 
+// Same, unless `path` already holds exactly `bytes`: then the file is left
+// alone, modification time and all. Returns whether it wrote.
+bool write_file_if_changed(const std::filesystem::path& path, std::span<const uint8_t> bytes);
+
 // Same, for text.
 void write_file_atomic(const std::filesystem::path& path, const std::string& text);
 
