@@ -1,4 +1,4 @@
-// The `kiln` command: bake, check, ops, schema, inspect, view.
+// The `kiln` command: bake, check, ops, schema, inspect, view, cache.
 #include <unistd.h>
 
 #include <chrono>
@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "baker/bake/bake.h"
+#include "baker/cli/cache_command.h"
 #include "baker/cli/inspect.h"
 #include "baker/cli/progress.h"
 #include "baker/cli/view.h"
@@ -183,6 +184,9 @@ int main(int argc, char** argv) {
   view_cmd->add_option("--viewer-dir", view.viewer_dir,
                        "Folder of the viewer page, with three installed in node_modules/");
 
+  CacheArgs cache;
+  CLI::App* cache_cmd = add_cache_command(app, cache);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -200,6 +204,7 @@ int main(int argc, char** argv) {
     }
     if (*inspect_cmd) return run_inspect(inspect_path, inspect_json);
     if (*view_cmd) return run_view(view);
+    if (*cache_cmd) return run_cache(cache);
   } catch (const std::exception& e) {
     fmt::print(stderr, "kiln: error: {}\n", e.what());
     return kExitFailed;
