@@ -1,10 +1,12 @@
 # The core: value types, generators, registry and graph engine.
 file(GLOB KILN_CORE_SOURCES CONFIGURE_DEPENDS
-  graph/*.cpp texture/*.cpp mesh/*.cpp material/*.cpp ops/registry.cpp ops/op_context.cpp)
+  graph/*.cpp texture/*.cpp mesh/*.cpp material/*.cpp cache/*.cpp ops/registry.cpp ops/op_context.cpp)
 add_library(kiln_core STATIC ${KILN_CORE_SOURCES})
 target_include_directories(kiln_core PUBLIC ${PROJECT_SOURCE_DIR} ${XXHASH_INCLUDE_DIR})
 target_link_libraries(kiln_core PUBLIC kiln_project_format kiln_opensubdiv glm::glm TBB::tbb fmt::fmt
   nlohmann_json::nlohmann_json OpenImageIO::OpenImageIO embree)
+# The value codec (cache/value_codec.cpp) compresses cached op results.
+target_link_libraries(kiln_core PRIVATE zstd::libzstd_shared)
 
 # Operators register themselves at static-initialisation time, so nothing
 # references their object files: in a static library the linker would drop
