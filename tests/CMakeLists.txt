@@ -81,6 +81,8 @@ endif()
 # Previews of every sample project (assets/lib is an include library) as users
 # get them: previews/<variant>/<project>/ holds one bake and its report.json.
 # plain also writes .gltf files; draco and quantized use the preview options.
+# The variants share one result cache (emptied with the previews), so the
+# later ones load the op results the first computed, several bakes at once.
 # The validator and browser tests read them (fixture `previews`).
 file(GLOB KILN_SAMPLE_PROJECTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/assets/*/*.kiln.json)
 list(FILTER KILN_SAMPLE_PROJECTS EXCLUDE REGEX "/assets/lib/")
@@ -100,7 +102,8 @@ foreach(variant plain draco quantized)
     string(REPLACE ".kiln.json" "" name ${name})
     set(dir ${KILN_PREVIEWS}/${variant}/${name})
     add_test(NAME previews_bake_${variant}_${name}
-      COMMAND $<TARGET_FILE:kiln> bake ${project} -q -o ${dir} --report ${dir}/report.json ${flags})
+      COMMAND $<TARGET_FILE:kiln> bake ${project} -q -o ${dir} --report ${dir}/report.json ${flags}
+        --cache-dir ${KILN_PREVIEWS}/cache)
     set_tests_properties(previews_bake_${variant}_${name} PROPERTIES
       FIXTURES_SETUP previews FIXTURES_REQUIRED previews_clean)
   endforeach()

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <exception>
 #include <map>
+#include <set>
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
@@ -10,7 +11,10 @@
 #include <tbb/task_arena.h>
 
 #include "baker/bake/export_options.h"
+#include "baker/bake/output_bundle.h"
 #include "baker/bake/preview.h"
+#include "baker/cache/local_cache.h"
+#include "baker/cache/op_manifest.h"
 #include "baker/graph/evaluator.h"
 #include "formats/gltf/gltf_writer.h"
 #include "formats/image/png.h"
@@ -104,6 +108,19 @@ bool check_project(const fs::path& path, Diagnostics& diags, Graph* graph) {
   return true;
 }
 
+std::vector<size_t> bake_roots(const Graph& graph) {
+  std::vector<size_t> roots;
+  std::set<size_t> seen;
+  auto want = [&](size_t node) {
+    if (seen.insert(node).second) roots.push_back(node);
+  };
+  for (const ResolvedExport& x : graph.exports) {
+    want(x.node);
+    for (size_t m : x.materials) want(m);
+  }
+  return roots;
+}
+
 BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnostics& diags) {
   auto t0 = std::chrono::steady_clock::now();
   BakeReport report;
@@ -121,212 +138,272 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
   }
   if (diags.has_errors()) return report;
 
-  // Roots: every export's mesh or texture and every material it names.
-  std::vector<size_t> roots;
-  std::map<size_t, size_t> root_index;  // node -> index into roots
-  auto want = [&](size_t node) {
-    if (root_index.emplace(node, roots.size()).second) roots.push_back(node);
-  };
-  for (const ResolvedExport& x : graph.exports) {
-    want(x.node);
-    for (size_t m : x.materials) want(m);
-  }
-
-  EvalOptions eo;
-  eo.threads = opts.threads;
-  eo.cache = opts.cache;
-  if (opts.on_progress) {
-    eo.on_op_start = [&](size_t n, size_t done, size_t total) {
-      BakeProgress p;
-      p.done = done;
-      p.total = total;
-      p.op_id = graph.nodes[n].id;
-      p.op_name = graph.nodes[n].spec->name;
-      opts.on_progress(p);
-    };
-    eo.on_op_done = [&](const OpRunStats& st, size_t done, size_t total) {
-      BakeProgress p{done,  total, graph.nodes[st.node].id, graph.nodes[st.node].spec->name,
-                     st.ms, true};
-      opts.on_progress(p);
-    };
-  }
-  EvalResult result = evaluate(graph, roots, eo);
-  // The op's pointer, or its parameter's when the report is about one.
-  auto pointer_of_op = [&](const GraphNode& n, const std::string& param) {
-    return param.empty() ? n.pointer : json_pointer_append(n.pointer + "/params", param);
-  };
-  // Ops that succeeded keep their notes even when another op failed.
-  for (OpRunStats& st : result.stats) {
-    const GraphNode& n = graph.nodes[st.node];
-    for (const OpLogLine& line : st.log)
-      diags.warning(*project.docs[n.doc], pointer_of_op(n, line.param), n.id,
-                    fmt::format("{}: {}", n.spec->name, line.message));
-    report.ops.push_back({n.id, n.spec->name, n.hash.hex(), st.ms, st.output_bytes, st.live_bytes,
-                          std::move(st.log), st.cached});
-  }
-  report.peak_bytes = result.peak_bytes;
-  for (const EvalError& e : result.errors) {
-    const GraphNode& n = graph.nodes[e.node];
-    diags.error(*project.docs[n.doc], pointer_of_op(n, e.param), n.id,
-                fmt::format("{} failed: {}", n.spec->name, e.message));
-  }
-  if (!result.errors.empty()) return report;
-
-  auto value_of = [&](size_t node) -> const Value& { return result.roots[root_index.at(node)]; };
-
-  int threads = opts.threads > 0 ? opts.threads : tbb::this_task_arena::max_concurrency();
-  tbb::task_arena arena(threads);
-
-  std::vector<const Material*> preview_materials;
-  for (const ResolvedExport& x : graph.exports)
-    if (!x.decl.mesh.empty())
-      for (size_t m : x.materials)
-        preview_materials.push_back(std::get<std::shared_ptr<Material>>(value_of(m)).get());
-  PreviewImages images;
-  arena.execute([&] { images = encode_preview_images(preview_materials); });
-
-  // Export processing is independent per export; each writes only its own
-  // slot, so the outputs do not depend on the thread count.
-  std::vector<ExportOutput> outputs(graph.exports.size());
-  std::vector<std::string> errors(graph.exports.size());
-  arena.execute([&] {
-    tbb::parallel_for(size_t(0), graph.exports.size(), [&](size_t i) {
-      const ResolvedExport& x = graph.exports[i];
-      ExportOutput& out = outputs[i];
-      try {
-        if (!x.decl.mesh.empty()) {
-          out.is_mesh = true;
-          const Mesh& mesh = *std::get<std::shared_ptr<Mesh>>(value_of(x.node));
-          out.mesh.name = x.decl.name;
-          const ExportOptions& options = export_options[i];
-          out.mesh.program = x.decl.program;
-          out.mesh.compression = options.compression;
-          out.mesh.geobuffers = build_program(mesh, options.program);
-          for (size_t m : x.materials)
-            out.mesh.materials.push_back(std::get<std::shared_ptr<Material>>(value_of(m)).get());
-          const GraphNode& node = graph.nodes[x.node];
-          out.preview = {x.decl.name,
-                         x.decl.program,
-                         node.id,
-                         node.hash.hex(),
-                         &out.mesh.geobuffers,
-                         out.mesh.materials,
-                         !mesh.corner_tangent.empty()};
-          PreviewBuilder preview(x.decl.name, images);
-          preview.add(out.preview);
-          out.bounds = bounds_of(preview);
-          out.files = preview_files(preview.document(), x.decl.name, opts);
-        } else {
-          const Texture& tex = *std::get<std::shared_ptr<Texture>>(value_of(x.node));
-          out.texture = {x.decl.name, &tex, graph.nodes[x.node].hash};
-          out.files.push_back(
-              {x.decl.name + ".png", encode_png_rgba8(tex.rgba.data(), tex.width, tex.height)});
-        }
-      } catch (const std::exception& e) {
-        errors[i] = e.what();
-      }
-    });
-  });
-
-  for (size_t i = 0; i < graph.exports.size(); ++i) {
-    const ResolvedExport& x = graph.exports[i];
-    const JsonDocument& doc = *project.docs[x.decl.doc];
-    if (!errors[i].empty()) {
-      diags.error(doc, x.decl.pointer, "", fmt::format("export '{}': {}", x.decl.name, errors[i]));
-      continue;
-    }
-    if (outputs[i].is_mesh) {
-      uint32_t slots = 0;
-      for (const GeoBuffer& gb : outputs[i].mesh.geobuffers)
-        slots = std::max(slots, gb.material + 1);
-      // Shadow volumes are not shaded: no material is needed.
-      if (slots > x.materials.size() && x.decl.program != "shadow")
-        diags.warning(
-            doc, x.decl.pointer, "",
-            fmt::format("export '{}': the mesh uses {} material slot{} but the export names "
-                        "{} material{}; the others get the default material",
-                        x.decl.name, slots, slots == 1 ? "" : "s", x.materials.size(),
-                        x.materials.size() == 1 ? "" : "s"));
-    }
-  }
-  if (diags.has_errors()) return report;
-
   std::vector<OutputFile> files;
-  std::vector<PackMeshExport> meshes;
-  std::vector<PackTextureExport> textures;
-  std::vector<PreviewSource> scene_sources;  // every mesh export, in export order
-  meshes.reserve(outputs.size());            // scene_sources point into it
-  for (size_t i = 0; i < outputs.size(); ++i) {
-    ExportOutput& out = outputs[i];
-    for (GltfFile& f : out.files) files.push_back({opts.out_dir / f.name, std::move(f.bytes), i});
-    if (out.is_mesh) {
-      meshes.push_back(std::move(out.mesh));
-      scene_sources.push_back(std::move(out.preview));
-      scene_sources.back().geobuffers = &meshes.back().geobuffers;
-    } else {
-      textures.push_back(out.texture);
+  std::vector<PreviewBounds> export_bounds(graph.exports.size());
+  PreviewBounds scene_bounds;
+  const Hash128 bundle_key = output_bundle_key(graph, project.name, opts);
+  bool from_cache = false;
+  if (opts.store)
+    if (std::optional<std::vector<uint8_t>> bytes = opts.store->get("output", bundle_key)) {
+      std::string why;
+      std::optional<OutputBundle> bundle = decode_output_bundle(*bytes, why);
+      if (bundle && bundle->export_bounds.size() == graph.exports.size()) {
+        from_cache = true;
+        for (BundleFile& f : bundle->files)
+          files.push_back({opts.out_dir / f.name, std::move(f.bytes), size_t(f.owner)});
+        export_bounds = bundle->export_bounds;
+        scene_bounds = bundle->scene_bounds;
+        report.ops = std::move(bundle->ops);
+        for (const BundleWarning& w : bundle->warnings)
+          if (w.doc < project.docs.size())
+            diags.warning(*project.docs[w.doc], w.pointer, w.op_id, w.message);
+      } else {
+        Diagnostic d;
+        d.severity = Severity::Warning;
+        d.file = opts.store->entry_path("output", bundle_key).string();
+        d.message = "cache entry is not outputs this kiln reads (" + why + "); baking afresh";
+        diags.add(std::move(d));
+      }
     }
-  }
 
-  // The scene and the pack are independent; each is built by one task.
-  PreviewBuilder scene(project.name, images);
-  std::vector<GltfFile> scene_files;
-  std::vector<uint8_t> pack;
-  std::string scene_error;
-  std::exception_ptr pack_error;
-  arena.execute([&] {
-    tbb::parallel_invoke(
-        [&] {
-          try {
-            for (const PreviewSource& source : scene_sources) scene.add(source);
-            if (!scene_sources.empty())
-              scene_files = preview_files(scene.document(), project.name + ".scene", opts);
-          } catch (const std::exception& e) {
-            scene_error = e.what();
-          }
-        },
-        [&] {
-          try {
-            pack = build_pack(assemble_pack(project.name, meshes, textures));
-          } catch (...) {
-            pack_error = std::current_exception();
-          }
-        });
-  });
-  if (pack_error) std::rethrow_exception(pack_error);
-  if (!scene_error.empty()) {
-    diags.error(*project.docs[0], "/name", "",
-                fmt::format("scene {}.scene.glb: {}", project.name, scene_error));
-    return report;
-  }
-  for (GltfFile& f : scene_files)
-    files.push_back({opts.out_dir / f.name, std::move(f.bytes), kSceneFile});
-  files.push_back({opts.out_dir / (project.name + ".kpack"), std::move(pack), kPackFile});
+  if (!from_cache) {
+    const size_t first_new_diagnostic = diags.all().size();
+    // Roots: every export's mesh or texture and every material it names.
+    const std::vector<size_t> roots = bake_roots(graph);
+    std::map<size_t, size_t> root_index;  // node -> index into roots
+    for (size_t i = 0; i < roots.size(); ++i) root_index.emplace(roots[i], i);
 
-  // An export's preview files, the scene's and the pack must not share a
-  // name: one would silently replace the other.
-  const JsonDocument& root_doc = *project.docs[0];
+    EvalOptions eo;
+    eo.threads = opts.threads;
+    eo.cache = opts.cache;
+    if (opts.on_progress) {
+      eo.on_op_start = [&](size_t n, size_t done, size_t total) {
+        BakeProgress p;
+        p.done = done;
+        p.total = total;
+        p.op_id = graph.nodes[n].id;
+        p.op_name = graph.nodes[n].spec->name;
+        opts.on_progress(p);
+      };
+      eo.on_op_done = [&](const OpRunStats& st, size_t done, size_t total) {
+        BakeProgress p{done,  total, graph.nodes[st.node].id, graph.nodes[st.node].spec->name,
+                       st.ms, true};
+        opts.on_progress(p);
+      };
+    }
+    EvalResult result = evaluate(graph, roots, eo);
+    // The op's pointer, or its parameter's when the report is about one.
+    auto pointer_of_op = [&](const GraphNode& n, const std::string& param) {
+      return param.empty() ? n.pointer : json_pointer_append(n.pointer + "/params", param);
+    };
+    // Ops that succeeded keep their notes even when another op failed.
+    for (OpRunStats& st : result.stats) {
+      const GraphNode& n = graph.nodes[st.node];
+      for (const OpLogLine& line : st.log)
+        diags.warning(*project.docs[n.doc], pointer_of_op(n, line.param), n.id,
+                      fmt::format("{}: {}", n.spec->name, line.message));
+      report.ops.push_back({n.id, n.spec->name, n.hash.hex(), st.ms, st.output_bytes, st.live_bytes,
+                            std::move(st.log), st.cached});
+    }
+    report.peak_bytes = result.peak_bytes;
+    if (opts.store)
+      for (const OpRunStats& st : result.stats)
+        if (!st.cached) {
+          const std::string text = op_manifest(graph, st.node).dump();
+          opts.store->put(
+              "manifest", op_manifest_key(path, graph.nodes[st.node].id),
+              std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(text.data()), text.size()));
+        }
+    for (const EvalError& e : result.errors) {
+      const GraphNode& n = graph.nodes[e.node];
+      diags.error(*project.docs[n.doc], pointer_of_op(n, e.param), n.id,
+                  fmt::format("{} failed: {}", n.spec->name, e.message));
+    }
+    if (!result.errors.empty()) return report;
+
+    auto value_of = [&](size_t node) -> const Value& { return result.roots[root_index.at(node)]; };
+
+    int threads = opts.threads > 0 ? opts.threads : tbb::this_task_arena::max_concurrency();
+    tbb::task_arena arena(threads);
+
+    std::vector<const Material*> preview_materials;
+    for (const ResolvedExport& x : graph.exports)
+      if (!x.decl.mesh.empty())
+        for (size_t m : x.materials)
+          preview_materials.push_back(std::get<std::shared_ptr<Material>>(value_of(m)).get());
+    PreviewImages images;
+    arena.execute([&] { images = encode_preview_images(preview_materials); });
+
+    // Export processing is independent per export; each writes only its own
+    // slot, so the outputs do not depend on the thread count.
+    std::vector<ExportOutput> outputs(graph.exports.size());
+    std::vector<std::string> errors(graph.exports.size());
+    arena.execute([&] {
+      tbb::parallel_for(size_t(0), graph.exports.size(), [&](size_t i) {
+        const ResolvedExport& x = graph.exports[i];
+        ExportOutput& out = outputs[i];
+        try {
+          if (!x.decl.mesh.empty()) {
+            out.is_mesh = true;
+            const Mesh& mesh = *std::get<std::shared_ptr<Mesh>>(value_of(x.node));
+            out.mesh.name = x.decl.name;
+            const ExportOptions& options = export_options[i];
+            out.mesh.program = x.decl.program;
+            out.mesh.compression = options.compression;
+            out.mesh.geobuffers = build_program(mesh, options.program);
+            for (size_t m : x.materials)
+              out.mesh.materials.push_back(std::get<std::shared_ptr<Material>>(value_of(m)).get());
+            const GraphNode& node = graph.nodes[x.node];
+            out.preview = {x.decl.name,
+                           x.decl.program,
+                           node.id,
+                           node.hash.hex(),
+                           &out.mesh.geobuffers,
+                           out.mesh.materials,
+                           !mesh.corner_tangent.empty()};
+            PreviewBuilder preview(x.decl.name, images);
+            preview.add(out.preview);
+            out.bounds = bounds_of(preview);
+            out.files = preview_files(preview.document(), x.decl.name, opts);
+          } else {
+            const Texture& tex = *std::get<std::shared_ptr<Texture>>(value_of(x.node));
+            out.texture = {x.decl.name, &tex, graph.nodes[x.node].hash};
+            out.files.push_back(
+                {x.decl.name + ".png", encode_png_rgba8(tex.rgba.data(), tex.width, tex.height)});
+          }
+        } catch (const std::exception& e) {
+          errors[i] = e.what();
+        }
+      });
+    });
+
+    for (size_t i = 0; i < graph.exports.size(); ++i) {
+      const ResolvedExport& x = graph.exports[i];
+      const JsonDocument& doc = *project.docs[x.decl.doc];
+      if (!errors[i].empty()) {
+        diags.error(doc, x.decl.pointer, "",
+                    fmt::format("export '{}': {}", x.decl.name, errors[i]));
+        continue;
+      }
+      if (outputs[i].is_mesh) {
+        uint32_t slots = 0;
+        for (const GeoBuffer& gb : outputs[i].mesh.geobuffers)
+          slots = std::max(slots, gb.material + 1);
+        // Shadow volumes are not shaded: no material is needed.
+        if (slots > x.materials.size() && x.decl.program != "shadow")
+          diags.warning(
+              doc, x.decl.pointer, "",
+              fmt::format("export '{}': the mesh uses {} material slot{} but the export names "
+                          "{} material{}; the others get the default material",
+                          x.decl.name, slots, slots == 1 ? "" : "s", x.materials.size(),
+                          x.materials.size() == 1 ? "" : "s"));
+      }
+    }
+    if (diags.has_errors()) return report;
+
+    std::vector<PackMeshExport> meshes;
+    std::vector<PackTextureExport> textures;
+    std::vector<PreviewSource> scene_sources;  // every mesh export, in export order
+    meshes.reserve(outputs.size());            // scene_sources point into it
+    for (size_t i = 0; i < outputs.size(); ++i) {
+      ExportOutput& out = outputs[i];
+      for (GltfFile& f : out.files) files.push_back({opts.out_dir / f.name, std::move(f.bytes), i});
+      if (out.is_mesh) {
+        meshes.push_back(std::move(out.mesh));
+        scene_sources.push_back(std::move(out.preview));
+        scene_sources.back().geobuffers = &meshes.back().geobuffers;
+      } else {
+        textures.push_back(out.texture);
+      }
+    }
+
+    // The scene and the pack are independent; each is built by one task.
+    PreviewBuilder scene(project.name, images);
+    std::vector<GltfFile> scene_files;
+    std::vector<uint8_t> pack;
+    std::string scene_error;
+    std::exception_ptr pack_error;
+    arena.execute([&] {
+      tbb::parallel_invoke(
+          [&] {
+            try {
+              for (const PreviewSource& source : scene_sources) scene.add(source);
+              if (!scene_sources.empty())
+                scene_files = preview_files(scene.document(), project.name + ".scene", opts);
+            } catch (const std::exception& e) {
+              scene_error = e.what();
+            }
+          },
+          [&] {
+            try {
+              pack = build_pack(assemble_pack(project.name, meshes, textures));
+            } catch (...) {
+              pack_error = std::current_exception();
+            }
+          });
+    });
+    if (pack_error) std::rethrow_exception(pack_error);
+    if (!scene_error.empty()) {
+      diags.error(*project.docs[0], "/name", "",
+                  fmt::format("scene {}.scene.glb: {}", project.name, scene_error));
+      return report;
+    }
+    for (GltfFile& f : scene_files)
+      files.push_back({opts.out_dir / f.name, std::move(f.bytes), kSceneFile});
+    files.push_back({opts.out_dir / (project.name + ".kpack"), std::move(pack), kPackFile});
+
+    // An export's preview files, the scene's and the pack must not share a
+    // name: one would silently replace the other.
+    const JsonDocument& root_doc = *project.docs[0];
+    auto pointer_of = [&](size_t owner) {
+      return owner < graph.exports.size() ? graph.exports[owner].decl.pointer
+                                          : std::string("/name");
+    };
+    std::map<fs::path, size_t> owner_of;
+    auto owner_name = [&](size_t owner) {
+      return owner < graph.exports.size() ? "export '" + graph.exports[owner].decl.name + "'"
+                                          : std::string("the project's pack or scene");
+    };
+    for (const OutputFile& f : files) {
+      auto [it, inserted] = owner_of.emplace(f.path.filename(), f.export_index);
+      if (inserted) continue;
+      // Blame an export, which can be renamed, rather than the pack or scene.
+      const bool blame_this = f.export_index < graph.exports.size();
+      const size_t blamed = blame_this ? f.export_index : it->second;
+      const size_t other = blame_this ? it->second : f.export_index;
+      diags.error(root_doc, pointer_of(blamed), "",
+                  fmt::format("{} would be written twice in one bake (also by {}); rename one",
+                              f.path.filename().string(), owner_name(other)));
+    }
+    if (diags.has_errors()) return report;
+
+    for (size_t i = 0; i < graph.exports.size(); ++i) export_bounds[i] = outputs[i].bounds;
+    scene_bounds = bounds_of(scene);
+    if (opts.store) {
+      OutputBundle bundle;
+      for (const OutputFile& f : files)
+        bundle.files.push_back({f.path.filename().string(), uint64_t(f.export_index), f.bytes});
+      bundle.export_bounds = export_bounds;
+      bundle.scene_bounds = scene_bounds;
+      for (const Diagnostic& d : std::span(diags.all()).subspan(first_new_diagnostic)) {
+        if (d.severity != Severity::Warning) continue;
+        for (size_t doc = 0; doc < project.docs.size(); ++doc)
+          if (project.docs[doc]->file == d.file) {
+            bundle.warnings.push_back({doc, d.pointer, d.op_id, d.message});
+            break;
+          }
+      }
+      for (size_t r : roots)
+        for (const OpReport& o : report.ops)
+          if (o.id == graph.nodes[r].id) bundle.ops.push_back(o);
+      opts.store->put("output", bundle_key, encode_output_bundle(bundle));
+    }
+  }  // !from_cache
+
   auto pointer_of = [&](size_t owner) {
     return owner < graph.exports.size() ? graph.exports[owner].decl.pointer : std::string("/name");
   };
-  std::map<fs::path, size_t> owner_of;
-  auto owner_name = [&](size_t owner) {
-    return owner < graph.exports.size() ? "export '" + graph.exports[owner].decl.name + "'"
-                                        : std::string("the project's pack or scene");
-  };
-  for (const OutputFile& f : files) {
-    auto [it, inserted] = owner_of.emplace(f.path.filename(), f.export_index);
-    if (inserted) continue;
-    // Blame an export, which can be renamed, rather than the pack or scene.
-    const bool blame_this = f.export_index < graph.exports.size();
-    const size_t blamed = blame_this ? f.export_index : it->second;
-    const size_t other = blame_this ? it->second : f.export_index;
-    diags.error(root_doc, pointer_of(blamed), "",
-                fmt::format("{} would be written twice in one bake (also by {}); rename one",
-                            f.path.filename().string(), owner_name(other)));
-  }
-  if (diags.has_errors()) return report;
-
+  const JsonDocument& root_doc = *project.docs[0];
   // Two projects of one run writing the same file would silently lose one.
   for (const OutputFile& f : files) {
     fs::path key = fs::absolute(f.path).lexically_normal();
@@ -341,9 +418,9 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
   report.exports.resize(graph.exports.size());
   for (size_t i = 0; i < graph.exports.size(); ++i) {
     report.exports[i].name = graph.exports[i].decl.name;
-    report.exports[i].bounds = outputs[i].bounds;
+    report.exports[i].bounds = export_bounds[i];
   }
-  report.scene_bounds = bounds_of(scene);
+  report.scene_bounds = scene_bounds;
   for (const OutputFile& f : files) {
     bool written = false;
     try {

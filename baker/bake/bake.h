@@ -19,6 +19,8 @@
 
 namespace kiln {
 
+class LocalCache;
+
 struct BakeProgress {
   size_t done = 0;
   size_t total = 0;
@@ -43,6 +45,11 @@ struct BakeOptions {
   // Op results are looked up here first and stored after running; null
   // bakes everything.
   ResultCache* cache = nullptr;
+  // Where each op that runs leaves its manifest (baker/cache/op_manifest.h)
+  // for `kiln explain`, and where a bake's outputs are kept as one entry
+  // (baker/bake/output_bundle.h): a bake whose exports are all unchanged
+  // writes them from there without evaluating anything. Null: neither.
+  LocalCache* store = nullptr;
 };
 
 struct OpReport {
@@ -89,6 +96,10 @@ struct BakeReport {
   size_t peak_bytes = 0;
   double ms = 0.0;
 };
+
+// The nodes a bake of `graph` evaluates: every export's mesh or texture and
+// every material it names, each once, in export order.
+std::vector<size_t> bake_roots(const Graph& graph);
 
 // Reads and checks a project without running anything. Returns whether it
 // had no errors; `graph` is filled when it did not.

@@ -1,15 +1,19 @@
-// The `kiln` command: bake, check, ops, schema, inspect, view, cache.
+// The `kiln` command: bake, check, ops, schema, inspect, view, cache, explain.
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
 #include "baker/bake/bake.h"
+#include "baker/cache/local_cache.h"
+#include "baker/cache/result_store.h"
 #include "baker/cli/cache_command.h"
+#include "baker/cli/explain.h"
 #include "baker/cli/inspect.h"
 #include "baker/cli/progress.h"
 #include "baker/cli/view.h"
@@ -58,6 +62,8 @@ struct BakeArgs {
   bool gltf = false;
   bool preview_draco = false;
   bool preview_quantize = false;
+  std::string cache_dir;  // empty: default_cache_dir()
+  bool no_cache = false;
 };
 
 int run_bake(const BakeArgs& a) {
@@ -67,6 +73,17 @@ int run_bake(const BakeArgs& a) {
   std::set<std::filesystem::path> claimed;
   std::vector<BakeReport> reports;
   bool ok = true;
+  // One cache for every project of the run; its warnings (damaged entries,
+  // an unwritable directory) never fail the bake.
+  std::unique_ptr<LocalCache> cache;
+  std::unique_ptr<StoredResults> results;
+  if (!a.no_cache) {
+    auto warn = [](const std::string& m) { fmt::print(stderr, "kiln: warning: {}\n", m); };
+    cache = std::make_unique<LocalCache>(
+        a.cache_dir.empty() ? default_cache_dir() : std::filesystem::path(a.cache_dir),
+        kDefaultCacheMaxBytes, warn);
+    results = std::make_unique<StoredResults>(*cache, false, warn);
+  }
   for (const std::string& p : a.projects) {
     BakeOptions o;
     o.out_dir = a.out_dir;
@@ -75,6 +92,8 @@ int run_bake(const BakeArgs& a) {
     o.gltf_files = a.gltf;
     o.preview.draco = a.preview_draco;
     o.preview.quantize = a.preview_quantize;
+    o.cache = results.get();
+    o.store = cache.get();
     o.on_progress = [&](const BakeProgress& e) { progress.on_event(e); };
     if (v == Verbosity::Verbose) fmt::print(stderr, "kiln: baking {}\n", p);
     Diagnostics d;
@@ -86,10 +105,19 @@ int run_bake(const BakeArgs& a) {
     for (const ExportReport& e : r.exports) files += e.files.size();
     if (r.ok) files += r.scene.size();
     if (r.ok) {
+      size_t cached = 0, written = 0;
+      for (const OpReport& op : r.ops) cached += op.cached;
+      for (const ExportReport& e : r.exports)
+        for (const FileReport& f : e.files) written += f.written;
+      for (const FileReport& f : r.scene) written += f.written;
+      written += r.pack.written;
+      const size_t ran = r.ops.size() - cached;
       if (v != Verbosity::Quiet)
-        fmt::print(stderr, "kiln: baked {} ({}): {} op{} run, {} file{} in {}, {:.0f} ms\n",
-                   r.project, p, r.ops.size(), r.ops.size() == 1 ? "" : "s", files,
-                   files == 1 ? "" : "s", a.out_dir, r.ms);
+        fmt::print(stderr,
+                   "kiln: baked {} ({}): {} op{} run, {} cached; {} file{} in {}, {} written; "
+                   "{:.0f} ms\n",
+                   r.project, p, ran, ran == 1 ? "" : "s", cached, files, files == 1 ? "" : "s",
+                   a.out_dir, written, r.ms);
     } else {
       fmt::print(stderr, "kiln: {} failed ({} error{}); nothing written\n", p, d.error_count(),
                  d.error_count() == 1 ? "" : "s");
@@ -154,6 +182,11 @@ int main(int argc, char** argv) {
                      "Compress preview triangles with KHR_draco_mesh_compression");
   bake_cmd->add_flag("--preview-quantize", bake.preview_quantize,
                      "Store preview attributes as integers (KHR_mesh_quantization)");
+  bake_cmd->add_flag("--no-cache", bake.no_cache,
+                     "Compute every op; neither read nor fill the result cache");
+  bake_cmd->add_option("--cache-dir", bake.cache_dir,
+                       "Result cache directory (default: $XDG_CACHE_HOME/kiln, else "
+                       "~/.cache/kiln); unused with --no-cache");
 
   std::vector<std::string> check_projects;
   CLI::App* check_cmd =
@@ -184,6 +217,15 @@ int main(int argc, char** argv) {
   view_cmd->add_option("--viewer-dir", view.viewer_dir,
                        "Folder of the viewer page, with three installed in node_modules/");
 
+  ExplainArgs explain;
+  CLI::App* explain_cmd = app.add_subcommand(
+      "explain",
+      "Say for each op a bake needs whether it would be loaded from the cache or run, and why");
+  explain_cmd->add_option("project", explain.project, "Project file (*.kiln.json)")->required();
+  explain_cmd->add_option("--cache-dir", explain.cache_dir,
+                          "Result cache directory (default: as kiln bake)");
+  explain_cmd->add_flag("--json", explain.json, "As JSON");
+
   CacheArgs cache;
   CLI::App* cache_cmd = add_cache_command(app, cache);
 
@@ -205,6 +247,7 @@ int main(int argc, char** argv) {
     if (*inspect_cmd) return run_inspect(inspect_path, inspect_json);
     if (*view_cmd) return run_view(view);
     if (*cache_cmd) return run_cache(cache);
+    if (*explain_cmd) return run_explain(explain);
   } catch (const std::exception& e) {
     fmt::print(stderr, "kiln: error: {}\n", e.what());
     return kExitFailed;

@@ -49,14 +49,22 @@ inline RunResult run_command(const std::string& cmd) {
   return r;
 }
 
-// Runs the kiln binary under test (KILN_BINARY) with `args`.
+// Runs the kiln binary under test (KILN_BINARY) with `args`. Each run gets
+// an empty result cache of its own (XDG_CACHE_HOME), removed afterwards, so
+// every bake computes from scratch unless a test passes --cache-dir.
 inline RunResult kiln(const std::vector<std::string>& args) {
-  std::string cmd = quote(KILN_BINARY);
+  static TempDir caches;
+  static int n = 0;
+  const std::filesystem::path cache = caches.path() / ("cache" + std::to_string(n++));
+  std::string cmd = "XDG_CACHE_HOME=" + quote(cache.string()) + " " + quote(KILN_BINARY);
   for (const auto& a : args) {
     cmd += ' ';
     cmd += quote(a);
   }
-  return run_command(cmd);
+  RunResult r = run_command(cmd);
+  std::error_code ec;
+  std::filesystem::remove_all(cache, ec);
+  return r;
 }
 
 // The entries of `dir`, sorted.

@@ -1,0 +1,144 @@
+#include "baker/bake/output_bundle.h"
+
+#include <cstring>
+
+#include <nlohmann/json.hpp>
+
+#ifndef KILN_VERSION
+#define KILN_VERSION "0.0.0"
+#endif
+
+namespace kiln {
+
+namespace {
+
+using nlohmann::json;
+
+json bounds_to_json(const PreviewBounds& b) {
+  return {b.valid, {b.min.x, b.min.y, b.min.z}, {b.max.x, b.max.y, b.max.z}};
+}
+
+PreviewBounds bounds_from_json(const json& j) {
+  PreviewBounds b;
+  b.valid = j.at(0).get<bool>();
+  for (int k = 0; k < 3; ++k) {
+    b.min[k] = j.at(1).at(k).get<float>();
+    b.max[k] = j.at(2).at(k).get<float>();
+  }
+  return b;
+}
+
+}  // namespace
+
+Hash128 output_bundle_key(const Graph& graph, const std::string& project_name,
+                          const BakeOptions& opts) {
+  Hasher h;
+  // The version: a new kiln may pack or preview the same values differently.
+  h.add("kiln outputs 1 " KILN_VERSION);
+  h.add(uint64_t(project_name.size()));
+  h.add(project_name);
+  h.add(uint64_t(opts.gltf_files) | uint64_t(opts.preview.draco) << 1 |
+        uint64_t(opts.preview.quantize) << 2);
+  for (const ResolvedExport& x : graph.exports) {
+    const json decl{x.decl.name,   x.decl.mesh.empty(), x.decl.program, x.decl.materials,
+                    x.decl.vertex, x.decl.compression,  x.decl.sprites};
+    const std::string text = decl.dump();
+    h.add(uint64_t(text.size()));
+    h.add(text);
+    h.add(graph.nodes[x.node].hash);
+    for (size_t m : x.materials) h.add(graph.nodes[m].hash);
+  }
+  return h.finish();
+}
+
+std::vector<uint8_t> encode_output_bundle(const OutputBundle& b) {
+  json meta;
+  meta["files"] = json::array();
+  for (const BundleFile& f : b.files) meta["files"].push_back({f.name, f.owner, f.bytes.size()});
+  meta["export_bounds"] = json::array();
+  for (const PreviewBounds& e : b.export_bounds) meta["export_bounds"].push_back(bounds_to_json(e));
+  meta["scene_bounds"] = bounds_to_json(b.scene_bounds);
+  meta["warnings"] = json::array();
+  for (const BundleWarning& w : b.warnings)
+    meta["warnings"].push_back({w.doc, w.pointer, w.op_id, w.message});
+  meta["ops"] = json::array();
+  for (const OpReport& o : b.ops) {
+    json log = json::array();
+    for (const OpLogLine& l : o.log) log.push_back({l.param, l.message});
+    meta["ops"].push_back({o.id, o.op, o.hash, o.output_bytes, log});
+  }
+  const std::string text = meta.dump();
+  size_t total = 8 + text.size();
+  for (const BundleFile& f : b.files) total += f.bytes.size();
+  std::vector<uint8_t> out(total);
+  for (int i = 0; i < 8; ++i) out[size_t(i)] = uint8_t(uint64_t(text.size()) >> (8 * i));
+  std::memcpy(out.data() + 8, text.data(), text.size());
+  size_t at = 8 + text.size();
+  for (const BundleFile& f : b.files) {
+    if (!f.bytes.empty()) std::memcpy(out.data() + at, f.bytes.data(), f.bytes.size());
+    at += f.bytes.size();
+  }
+  return out;
+}
+
+std::optional<OutputBundle> decode_output_bundle(std::span<const uint8_t> bytes, std::string& why) {
+  if (bytes.size() < 8) {
+    why = "shorter than its header";
+    return std::nullopt;
+  }
+  uint64_t n = 0;
+  for (int i = 0; i < 8; ++i) n |= uint64_t(bytes[size_t(i)]) << (8 * i);
+  if (n > bytes.size() - 8) {
+    why = "its table runs past the end";
+    return std::nullopt;
+  }
+  OutputBundle b;
+  try {
+    const json meta = json::parse(bytes.begin() + 8, bytes.begin() + 8 + long(n));
+    uint64_t at = 8 + n;
+    for (const json& f : meta.at("files")) {
+      const uint64_t size = f.at(2).get<uint64_t>();
+      if (size > bytes.size() - at) {
+        why = "a file runs past the end";
+        return std::nullopt;
+      }
+      BundleFile file{
+          f.at(0).get<std::string>(), f.at(1).get<uint64_t>(),
+          std::vector<uint8_t>(bytes.begin() + long(at), bytes.begin() + long(at + size))};
+      // A name is one plain file name: a damaged entry must not write
+      // anywhere else.
+      if (file.name.empty() || file.name.find('/') != std::string::npos || file.name == "." ||
+          file.name == "..") {
+        why = "a file name is not a plain name";
+        return std::nullopt;
+      }
+      b.files.push_back(std::move(file));
+      at += size;
+    }
+    if (at != bytes.size()) {
+      why = "bytes after the last file";
+      return std::nullopt;
+    }
+    for (const json& e : meta.at("export_bounds")) b.export_bounds.push_back(bounds_from_json(e));
+    b.scene_bounds = bounds_from_json(meta.at("scene_bounds"));
+    for (const json& w : meta.at("warnings"))
+      b.warnings.push_back({w.at(0).get<size_t>(), w.at(1).get<std::string>(),
+                            w.at(2).get<std::string>(), w.at(3).get<std::string>()});
+    for (const json& o : meta.at("ops")) {
+      OpReport r;
+      r.id = o.at(0).get<std::string>();
+      r.op = o.at(1).get<std::string>();
+      r.hash = o.at(2).get<std::string>();
+      r.output_bytes = o.at(3).get<size_t>();
+      for (const json& l : o.at(4)) r.log.push_back({l.at(0), l.at(1)});
+      r.cached = true;
+      b.ops.push_back(std::move(r));
+    }
+  } catch (const std::exception& e) {
+    why = e.what();
+    return std::nullopt;
+  }
+  return b;
+}
+
+}  // namespace kiln

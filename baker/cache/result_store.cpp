@@ -1,0 +1,88 @@
+#include "baker/cache/result_store.h"
+
+#include <cstring>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "baker/cache/value_codec.h"
+
+namespace kiln {
+
+namespace {
+
+constexpr const char* kKind = "value";
+
+// The entry's key: the op hash and the codec version, so that another
+// encoding is a plain miss rather than a damaged entry.
+Hash128 entry_key(const Hash128& op_hash) {
+  Hasher h;
+  h.add(op_hash);
+  h.add(uint64_t(kValueCodecVersion));
+  return h.finish();
+}
+
+}  // namespace
+
+bool has_stored_result(const LocalCache& cache, const Hash128& op_hash) {
+  return cache.contains(kKind, entry_key(op_hash));
+}
+
+std::vector<uint8_t> encode_cached_result(const CachedResult& result) {
+  nlohmann::json log = nlohmann::json::array();
+  for (const OpLogLine& l : result.log) log.push_back({l.param, l.message});
+  const std::string text = log.dump();
+  const std::vector<uint8_t> value = encode_value(result.value);
+  std::vector<uint8_t> out(8 + text.size() + value.size());
+  const uint64_t n = text.size();
+  for (int i = 0; i < 8; ++i) out[size_t(i)] = uint8_t(n >> (8 * i));
+  std::memcpy(out.data() + 8, text.data(), text.size());
+  std::memcpy(out.data() + 8 + text.size(), value.data(), value.size());
+  return out;
+}
+
+std::optional<CachedResult> decode_cached_result(std::span<const uint8_t> bytes, std::string& why) {
+  if (bytes.size() < 8) {
+    why = "shorter than its header";
+    return std::nullopt;
+  }
+  uint64_t n = 0;
+  for (int i = 0; i < 8; ++i) n |= uint64_t(bytes[size_t(i)]) << (8 * i);
+  if (n > bytes.size() - 8) {
+    why = "its log runs past the end";
+    return std::nullopt;
+  }
+  CachedResult r;
+  try {
+    const nlohmann::json log =
+        nlohmann::json::parse(bytes.begin() + 8, bytes.begin() + 8 + long(n));
+    for (const nlohmann::json& l : log) r.log.push_back({l.at(0), l.at(1)});
+    r.value = decode_value(bytes.subspan(8 + n));
+  } catch (const std::exception& e) {
+    why = e.what();
+    return std::nullopt;
+  }
+  return r;
+}
+
+StoredResults::StoredResults(LocalCache& cache, bool read_only, LocalCache::WarningFn on_warning)
+    : cache_(cache), read_only_(read_only), on_warning_(std::move(on_warning)) {}
+
+std::optional<CachedResult> StoredResults::load(const Hash128& op_hash) {
+  const Hash128 key = entry_key(op_hash);
+  std::optional<std::vector<uint8_t>> bytes = cache_.get(kKind, key);
+  if (!bytes) return std::nullopt;
+  std::string why;
+  std::optional<CachedResult> r = decode_cached_result(*bytes, why);
+  if (!r && on_warning_)
+    on_warning_("cache entry " + cache_.entry_path(kKind, key).string() +
+                " is not a result this kiln reads (" + why + "); the op runs again");
+  return r;
+}
+
+void StoredResults::store(const Hash128& op_hash, const CachedResult& result) {
+  if (read_only_) return;
+  cache_.put(kKind, entry_key(op_hash), encode_cached_result(result));
+}
+
+}  // namespace kiln

@@ -1,0 +1,19 @@
+// `kiln explain PROJECT`: for each op a bake would need, whether it would be
+// loaded from the cache or run, and why it would run.
+#pragma once
+
+#include <string>
+
+namespace kiln {
+
+struct ExplainArgs {
+  std::string project;
+  std::string cache_dir;  // empty: default_cache_dir()
+  bool json = false;
+};
+
+// Prints the explanation to stdout (diagnostics to stderr); returns the exit
+// code: 0, or 1 when the project has errors.
+int run_explain(const ExplainArgs& args);
+
+}  // namespace kiln
