@@ -21,6 +21,8 @@ if(KILN_BENCH_SOURCES)
   # The mesh benchmarks measure against OpenMesh; nothing else links it.
   target_link_libraries(kiln_bench PRIVATE OpenMeshCore)
   target_include_directories(kiln_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # The incremental-bake benchmarks bake the sample projects.
+  target_compile_definitions(kiln_bench PRIVATE KILN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
 # glTF validation: write_sample_glb writes the sample documents through the
