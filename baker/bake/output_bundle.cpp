@@ -1,8 +1,8 @@
 #include "baker/bake/output_bundle.h"
 
-#include <cstring>
-
 #include <nlohmann/json.hpp>
+
+#include "baker/cache/json_head.h"
 
 #ifndef KILN_VERSION
 #define KILN_VERSION "0.0.0"
@@ -67,44 +67,30 @@ std::vector<uint8_t> encode_output_bundle(const OutputBundle& b) {
     for (const OpLogLine& l : o.log) log.push_back({l.param, l.message});
     meta["ops"].push_back({o.id, o.op, o.hash, o.output_bytes, log});
   }
-  const std::string text = meta.dump();
-  size_t total = 8 + text.size();
-  for (const BundleFile& f : b.files) total += f.bytes.size();
-  std::vector<uint8_t> out(total);
-  for (int i = 0; i < 8; ++i) out[size_t(i)] = uint8_t(uint64_t(text.size()) >> (8 * i));
-  std::memcpy(out.data() + 8, text.data(), text.size());
-  size_t at = 8 + text.size();
-  for (const BundleFile& f : b.files) {
-    if (!f.bytes.empty()) std::memcpy(out.data() + at, f.bytes.data(), f.bytes.size());
-    at += f.bytes.size();
-  }
+  size_t rest = 0;
+  for (const BundleFile& f : b.files) rest += f.bytes.size();
+  std::vector<uint8_t> out = begin_json_headed(meta, rest);
+  for (const BundleFile& f : b.files) out.insert(out.end(), f.bytes.begin(), f.bytes.end());
   return out;
 }
 
 std::optional<OutputBundle> decode_output_bundle(std::span<const uint8_t> bytes, std::string& why) {
-  if (bytes.size() < 8) {
-    why = "shorter than its header";
-    return std::nullopt;
-  }
-  uint64_t n = 0;
-  for (int i = 0; i < 8; ++i) n |= uint64_t(bytes[size_t(i)]) << (8 * i);
-  if (n > bytes.size() - 8) {
-    why = "its table runs past the end";
-    return std::nullopt;
-  }
+  std::optional<JsonHeaded> entry = split_json_headed(bytes, why);
+  if (!entry) return std::nullopt;
+  const json& meta = entry->head;
+  const std::span<const uint8_t> blobs = entry->rest;
   OutputBundle b;
   try {
-    const json meta = json::parse(bytes.begin() + 8, bytes.begin() + 8 + long(n));
-    uint64_t at = 8 + n;
+    uint64_t at = 0;
     for (const json& f : meta.at("files")) {
       const uint64_t size = f.at(2).get<uint64_t>();
-      if (size > bytes.size() - at) {
+      if (size > blobs.size() - at) {
         why = "a file runs past the end";
         return std::nullopt;
       }
       BundleFile file{
           f.at(0).get<std::string>(), f.at(1).get<uint64_t>(),
-          std::vector<uint8_t>(bytes.begin() + long(at), bytes.begin() + long(at + size))};
+          std::vector<uint8_t>(blobs.begin() + long(at), blobs.begin() + long(at + size))};
       // A name is one plain file name: a damaged entry must not write
       // anywhere else.
       if (file.name.empty() || file.name.find('/') != std::string::npos || file.name == "." ||
@@ -115,7 +101,7 @@ std::optional<OutputBundle> decode_output_bundle(std::span<const uint8_t> bytes,
       b.files.push_back(std::move(file));
       at += size;
     }
-    if (at != bytes.size()) {
+    if (at != blobs.size()) {
       why = "bytes after the last file";
       return std::nullopt;
     }

@@ -1,10 +1,10 @@
 #include "baker/cache/result_store.h"
 
-#include <cstring>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "baker/cache/json_head.h"
 #include "baker/cache/value_codec.h"
 
 namespace kiln {
@@ -31,33 +31,19 @@ bool has_stored_result(const LocalCache& cache, const Hash128& op_hash) {
 std::vector<uint8_t> encode_cached_result(const CachedResult& result) {
   nlohmann::json log = nlohmann::json::array();
   for (const OpLogLine& l : result.log) log.push_back({l.param, l.message});
-  const std::string text = log.dump();
   const std::vector<uint8_t> value = encode_value(result.value);
-  std::vector<uint8_t> out(8 + text.size() + value.size());
-  const uint64_t n = text.size();
-  for (int i = 0; i < 8; ++i) out[size_t(i)] = uint8_t(n >> (8 * i));
-  std::memcpy(out.data() + 8, text.data(), text.size());
-  std::memcpy(out.data() + 8 + text.size(), value.data(), value.size());
+  std::vector<uint8_t> out = begin_json_headed(log, value.size());
+  out.insert(out.end(), value.begin(), value.end());
   return out;
 }
 
 std::optional<CachedResult> decode_cached_result(std::span<const uint8_t> bytes, std::string& why) {
-  if (bytes.size() < 8) {
-    why = "shorter than its header";
-    return std::nullopt;
-  }
-  uint64_t n = 0;
-  for (int i = 0; i < 8; ++i) n |= uint64_t(bytes[size_t(i)]) << (8 * i);
-  if (n > bytes.size() - 8) {
-    why = "its log runs past the end";
-    return std::nullopt;
-  }
+  std::optional<JsonHeaded> entry = split_json_headed(bytes, why);
+  if (!entry) return std::nullopt;
   CachedResult r;
   try {
-    const nlohmann::json log =
-        nlohmann::json::parse(bytes.begin() + 8, bytes.begin() + 8 + long(n));
-    for (const nlohmann::json& l : log) r.log.push_back({l.at(0), l.at(1)});
-    r.value = decode_value(bytes.subspan(8 + n));
+    for (const nlohmann::json& l : entry->head) r.log.push_back({l.at(0), l.at(1)});
+    r.value = decode_value(entry->rest);
   } catch (const std::exception& e) {
     why = e.what();
     return std::nullopt;

@@ -1,0 +1,93 @@
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "baker/bake/output_bundle.h"
+#include "baker/cache/result_store.h"
+
+namespace {
+
+kiln::OutputBundle sample() {
+  kiln::OutputBundle b;
+  b.files.push_back({"a.kpack", 7, {1, 2, 3}});
+  b.files.push_back({"b.glb", 0, {}});
+  b.files.push_back({"c.png", 1, std::vector<uint8_t>(1000, 9)});
+  kiln::PreviewBounds bounds;
+  bounds.valid = true;
+  bounds.min = {-1, -2, -3};
+  bounds.max = {4, 5, 6.5f};
+  b.export_bounds = {bounds, {}};
+  b.scene_bounds = bounds;
+  b.warnings.push_back({0, "/ops/2", "nmap", "texture.bake: 3 texels"});
+  kiln::OpReport op;
+  op.id = "nmap";
+  op.op = "texture.bake";
+  op.hash = "00ff";
+  op.output_bytes = 42;
+  op.log = {{"samples", "a note"}};
+  b.ops.push_back(op);
+  return b;
+}
+
+TEST(OutputBundle, RoundTripsFilesBoundsWarningsAndOps) {
+  std::string why;
+  const std::optional<kiln::OutputBundle> b =
+      kiln::decode_output_bundle(kiln::encode_output_bundle(sample()), why);
+  ASSERT_TRUE(b) << why;
+  ASSERT_EQ(b->files.size(), 3u);
+  EXPECT_EQ(b->files[0].name, "a.kpack");
+  EXPECT_EQ(b->files[0].owner, 7u);
+  EXPECT_EQ(b->files[0].bytes, (std::vector<uint8_t>{1, 2, 3}));
+  EXPECT_TRUE(b->files[1].bytes.empty());
+  EXPECT_EQ(b->files[2].bytes, std::vector<uint8_t>(1000, 9));
+  ASSERT_EQ(b->export_bounds.size(), 2u);
+  EXPECT_TRUE(b->export_bounds[0].valid);
+  EXPECT_EQ(b->export_bounds[0].max.z, 6.5f);
+  EXPECT_FALSE(b->export_bounds[1].valid);
+  ASSERT_EQ(b->warnings.size(), 1u);
+  EXPECT_EQ(b->warnings[0].pointer, "/ops/2");
+  ASSERT_EQ(b->ops.size(), 1u);
+  EXPECT_TRUE(b->ops[0].cached);
+  EXPECT_EQ(b->ops[0].log.at(0).param, "samples");
+}
+
+TEST(OutputBundle, RejectsTruncatedBytesAndNamesOutsideTheOutputDirectory) {
+  const std::vector<uint8_t> bytes = kiln::encode_output_bundle(sample());
+  std::string why;
+  for (size_t n : {size_t(0), size_t(7), size_t(20), bytes.size() - 1})
+    EXPECT_FALSE(kiln::decode_output_bundle(std::span(bytes).first(n), why)) << n;
+  std::vector<uint8_t> longer = bytes;
+  longer.push_back(0);
+  EXPECT_FALSE(kiln::decode_output_bundle(longer, why));
+  for (const char* name : {"../evil", "sub/file", "", ".."}) {
+    kiln::OutputBundle b = sample();
+    b.files[0].name = name;
+    EXPECT_FALSE(kiln::decode_output_bundle(kiln::encode_output_bundle(b), why)) << name;
+  }
+}
+
+TEST(OutputBundle, KeyChangesWithPreviewOptions) {
+  kiln::Graph g;
+  kiln::BakeOptions a, b;
+  b.preview.draco = true;
+  EXPECT_NE(kiln::output_bundle_key(g, "p", a), kiln::output_bundle_key(g, "p", b));
+  EXPECT_NE(kiln::output_bundle_key(g, "p", a), kiln::output_bundle_key(g, "q", a));
+  EXPECT_EQ(kiln::output_bundle_key(g, "p", a), kiln::output_bundle_key(g, "p", a));
+}
+
+TEST(StoredResults, EntriesRoundTripValueAndLogAndRejectDamage) {
+  auto tex = std::make_shared<kiln::Texture>(2, 3);
+  tex->rgba[5] = 77;
+  const std::vector<uint8_t> bytes = kiln::encode_cached_result({tex, {{"", "note"}, {"p", "x"}}});
+  std::string why;
+  std::optional<kiln::CachedResult> r = kiln::decode_cached_result(bytes, why);
+  ASSERT_TRUE(r) << why;
+  EXPECT_EQ(std::get<std::shared_ptr<kiln::Texture>>(r->value)->rgba, tex->rgba);
+  ASSERT_EQ(r->log.size(), 2u);
+  EXPECT_EQ(r->log[1].param, "p");
+  EXPECT_FALSE(kiln::decode_cached_result(std::span(bytes).first(bytes.size() - 3), why));
+  EXPECT_FALSE(kiln::decode_cached_result(std::span(bytes).first(5), why));
+}
+
+}  // namespace
