@@ -19,7 +19,9 @@
 #include <vector>
 
 #include <benchmark/benchmark.h>
+
 #include <zstd.h>
+#include "bench/memcpy_baseline.h"
 
 #include "baker/cache/value_codec.h"
 #include "baker/mesh/primitives.h"
@@ -62,21 +64,7 @@ std::vector<uint8_t> payload_of(const std::vector<uint8_t>& bytes) {
   return out;
 }
 
-// memcpy time of `bytes` into a kept buffer, best of 20 after a warm-up.
-double memcpy_seconds(size_t bytes) {
-  std::vector<uint8_t> a(bytes, 1), b(bytes, 0);
-  std::memcpy(b.data(), a.data(), bytes);
-  double best = 1e30;
-  for (int i = 0; i < 20; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    std::memcpy(b.data(), a.data(), bytes);
-    benchmark::DoNotOptimize(b.data());
-    benchmark::ClobberMemory();
-    best = std::min(best,
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  return best;
-}
+using kiln::bench::memcpy_seconds;
 
 void set_counters(benchmark::State& state, size_t payload, size_t encoded) {
   const double iterations = double(state.iterations());

@@ -54,9 +54,11 @@
 #include <vector>
 
 #include <benchmark/benchmark.h>
+
 #include <unistd.h>
 #include <zstd.h>
 #include <nlohmann/json.hpp>
+#include "bench/memcpy_baseline.h"
 
 #include "baker/bake/preview.h"
 #include "baker/mesh/adjacency.h"
@@ -325,21 +327,7 @@ BENCHMARK(BM_PackSize)
     ->Arg(int(GeoCompression::draco))
     ->Iterations(1);
 
-// memcpy time of `bytes` into a kept buffer, best of 20 after a warm-up.
-double memcpy_seconds(size_t bytes) {
-  std::vector<uint8_t> a(bytes, 1), b(bytes, 0);
-  std::memcpy(b.data(), a.data(), bytes);
-  double best = 1e30;
-  for (int i = 0; i < 20; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    std::memcpy(b.data(), a.data(), bytes);
-    benchmark::DoNotOptimize(b.data());
-    benchmark::ClobberMemory();
-    best = std::min(best,
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  return best;
-}
+using kiln::bench::memcpy_seconds;
 
 void BM_PackDecode(benchmark::State& state) {
   const auto compression = GeoCompression(state.range(0));
