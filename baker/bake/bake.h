@@ -2,6 +2,7 @@
 // GeoBuffers -> pack, glTF previews and PNGs, all written atomically.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -50,6 +51,10 @@ struct BakeOptions {
   // (baker/bake/output_bundle.h): a bake whose exports are all unchanged
   // writes them from there without evaluating anything. Null: neither.
   LocalCache* store = nullptr;
+  // Once this reads true (a SIGINT, say), the bake stops at its next safe
+  // point: no new op starts, nothing is stored or written, and the previous
+  // outputs stay as they were. Null: never.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct OpReport {
