@@ -15,6 +15,8 @@ target_include_directories(kiln_pack PUBLIC ${PROJECT_SOURCE_DIR} ${XXHASH_INCLU
 target_link_libraries(kiln_pack PUBLIC kiln_io zstd::libzstd_shared meshoptimizer::meshoptimizer)
 # (libtinygltf comes first in every link: see the top-level CMakeLists.txt.)
 target_link_libraries(kiln_pack PRIVATE draco::draco)
+# The writer encodes chunks in parallel; the reader does not use TBB.
+target_link_libraries(kiln_pack PRIVATE TBB::tbb)
 
 file(GLOB KILN_IMAGE_SOURCES CONFIGURE_DEPENDS image/*.cpp)
 add_library(kiln_image STATIC ${KILN_IMAGE_SOURCES})

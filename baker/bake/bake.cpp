@@ -13,6 +13,7 @@
 #include "baker/bake/export_options.h"
 #include "baker/bake/output_bundle.h"
 #include "baker/bake/preview.h"
+#include "baker/cache/chunk_store.h"
 #include "baker/cache/local_cache.h"
 #include "baker/cache/op_manifest.h"
 #include "baker/graph/evaluator.h"
@@ -336,7 +337,10 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
           },
           [&] {
             try {
-              pack = build_pack(assemble_pack(project.name, meshes, textures));
+              std::optional<StoredChunkEncodings> encodings;
+              if (opts.store) encodings.emplace(*opts.store);
+              pack = build_pack(assemble_pack(project.name, meshes, textures),
+                                encodings ? &*encodings : nullptr);
             } catch (...) {
               pack_error = std::current_exception();
             }

@@ -8,6 +8,7 @@
 
 #include <draco/compression/decode.h>
 #include <draco/compression/expert_encode.h>
+#include <draco/core/draco_version.h>
 #include <draco/mesh/mesh.h>
 
 #include "formats/pack/pack_bytes.h"
@@ -412,6 +413,10 @@ std::vector<uint8_t> decode_geobuffer_draco(std::span<const uint8_t> stored,
     fail("decodes to " + str(out.size()) + " bytes, the table of contents says " +
          str(decoded_size));
   return out;
+}
+
+std::string draco_library_version() {
+  return draco::kDracoVersion;
 }
 
 }  // namespace kiln

@@ -41,4 +41,7 @@ DracoEncoded encode_geobuffer_draco(std::span<const uint8_t> chunk);
 // against them before the chunk is allocated; throws PackError naming the problem.
 std::vector<uint8_t> decode_geobuffer_draco(std::span<const uint8_t> stored, uint64_t decoded_size);
 
+// The Draco library's version ("1.5.5"), which encodings depend on.
+std::string draco_library_version();
+
 }  // namespace kiln

@@ -2,9 +2,12 @@
 
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string_view>
 
+#include <meshoptimizer.h>
+#include <tbb/parallel_for.h>
 #include <zstd.h>
 #define XXH_INLINE_ALL
 #include <xxhash.h>
@@ -67,70 +70,139 @@ std::vector<uint8_t> compress(ZSTD_CCtx* cctx, const std::vector<uint8_t>& data,
   return out;
 }
 
+// A chunk as the pack stores it.
+struct EncodedChunk {
+  Codec codec = Codec::None;   // None: stored as given (encoding saved nothing)
+  std::vector<uint8_t> bytes;  // the stored bytes, empty with Codec::None
+  uint64_t decoded_size = 0;   // what a reader gets back (Draco's differs from the input)
+};
+
+EncodedChunk encode_chunk(const PackChunkInput& c, const std::string& label) {
+  std::unique_ptr<ZSTD_CCtx, CCtxDeleter> cctx(ZSTD_createCCtx());
+  if (!cctx) throw PackError("zstd: cannot create a compression context");
+  EncodedChunk out;
+  out.decoded_size = c.data.size();
+  std::vector<uint8_t> z;
+  uint64_t decoded_size = c.data.size();
+  Codec codec = c.codec;
+  if (c.codec == Codec::Zstd) {
+    z = compress(cctx.get(), c.data, label);
+  } else if (c.codec == Codec::Draco) {
+    try {
+      DracoEncoded d = encode_geobuffer_draco(c.data);
+      // The reader must get exactly the decoded chunk computed here.
+      if (decode_geobuffer_draco(d.stored, d.decoded.size()) != d.decoded)
+        throw PackError("draco: the encoded chunk does not decode to the same bytes");
+      z = std::move(d.stored);
+      decoded_size = d.decoded.size();
+    } catch (const PackError& e) {
+      throw PackError(label + ": " + e.what());
+    }
+  } else {
+    try {
+      z = encode_geobuffer_meshopt(c.data);
+      // The reader must get the chunk back exactly.
+      if (decode_geobuffer_meshopt(z, c.data.size()) != c.data)
+        throw PackError("meshopt: the encoded chunk does not decode to the same bytes");
+    } catch (const PackError& e) {
+      throw PackError(label + ": " + e.what());
+    }
+    if (c.codec == Codec::MeshoptZstd) {
+      std::vector<uint8_t> zz = compress(cctx.get(), z, label);
+      if (zz.size() < z.size())
+        z = std::move(zz);
+      else
+        codec = Codec::MeshoptVertexIndex;
+    }
+  }
+  // Stored as is unless encoding saves at least one byte.
+  if (z.size() < c.data.size()) {
+    out.codec = codec;
+    out.bytes = std::move(z);
+    out.decoded_size = decoded_size;
+  }
+  return out;
+}
+
+// An encoding as a ChunkEncodingCache keeps it: codec (u32), decoded size
+// (u64), then the stored bytes.
+std::vector<uint8_t> serialize_encoding(const EncodedChunk& e) {
+  std::vector<uint8_t> out(12 + e.bytes.size());
+  store_u32(out.data(), uint32_t(e.codec));
+  store_u64(out.data() + 4, e.decoded_size);
+  if (!e.bytes.empty()) std::memcpy(out.data() + 12, e.bytes.data(), e.bytes.size());
+  return out;
+}
+
+// Back from serialize_encoding; nothing when the bytes cannot be an encoding
+// of `c` (the cache is trusted to return what was put, but a key collision or
+// a cache bug must not produce a pack that does not read back).
+std::optional<EncodedChunk> parse_encoding(std::span<const uint8_t> bytes,
+                                           const PackChunkInput& c) {
+  if (bytes.size() < 12) return std::nullopt;
+  EncodedChunk e;
+  const uint32_t codec = load_u32(bytes.data());
+  e.decoded_size = load_u64(bytes.data() + 4);
+  e.bytes.assign(bytes.begin() + 12, bytes.end());
+  if (codec == uint32_t(Codec::None)) {
+    if (!e.bytes.empty() || e.decoded_size != c.data.size()) return std::nullopt;
+    return e;
+  }
+  e.codec = Codec(codec);
+  const bool fits = c.codec == Codec::MeshoptZstd
+                        ? e.codec == Codec::MeshoptZstd || e.codec == Codec::MeshoptVertexIndex
+                        : e.codec == c.codec;
+  if (!fits || e.bytes.empty() || e.bytes.size() >= c.data.size()) return std::nullopt;
+  if (e.codec != Codec::Draco && e.decoded_size != c.data.size()) return std::nullopt;
+  if (e.codec == Codec::Draco && e.decoded_size > kMaxDecodedChunkSize) return std::nullopt;
+  return e;
+}
+
 }  // namespace
 
-std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks) {
+ChunkKey chunk_encoding_key(const PackChunkInput& chunk) {
+  XXH3_state_t state;
+  XXH3_128bits_reset(&state);
+  const std::string versions =
+      "kiln chunk encoding " + std::to_string(kChunkEncodingVersion) + " zstd " +
+      std::to_string(ZSTD_versionNumber()) + " level " + std::to_string(kPackZstdLevel) +
+      " meshopt " + std::to_string(MESHOPTIMIZER_VERSION) + " draco " + draco_library_version() +
+      " codec " + std::to_string(uint32_t(chunk.codec)) + "\n";
+  XXH3_128bits_update(&state, versions.data(), versions.size());
+  XXH3_128bits_update(&state, chunk.data.data(), chunk.data.size());
+  const XXH128_hash_t h = XXH3_128bits_digest(&state);
+  return {h.high64, h.low64};
+}
+
+std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
+                                ChunkEncodingCache* cache) {
   std::set<std::string_view> names;
   for (size_t i = 0; i < chunks.size(); ++i) check_input(i, chunks[i], names);
   if (chunks.size() > UINT32_MAX) throw PackError("too many chunks");
 
-  // Stored bytes first, so that every offset is known before anything is laid out.
-  std::unique_ptr<ZSTD_CCtx, CCtxDeleter> cctx(ZSTD_createCCtx());
-  if (!cctx) throw PackError("zstd: cannot create a compression context");
-  std::vector<std::vector<uint8_t>> compressed(chunks.size());
-  std::vector<Codec> codecs(chunks.size(), Codec::None);
-  // A Draco chunk decodes to what Draco gives back, not to its input: that is
-  // the chunk's decoded form (its TOC decoded size).
-  std::vector<std::vector<uint8_t>> draco_decoded(chunks.size());
-  for (size_t i = 0; i < chunks.size(); ++i) {
+  // Stored bytes first, so that every offset is known before anything is
+  // laid out. Each chunk is encoded on its own, so the order in which the
+  // tasks run cannot change any byte.
+  std::vector<EncodedChunk> encoded(chunks.size());
+  tbb::parallel_for(size_t(0), chunks.size(), size_t(1), [&](size_t i) {
     const PackChunkInput& c = chunks[i];
-    if (c.codec == Codec::None || c.data.empty()) continue;
-    const std::string label = chunk_label(i, c.name);
-    std::vector<uint8_t> z;
-    Codec codec = c.codec;
-    if (c.codec == Codec::Zstd) {
-      z = compress(cctx.get(), c.data, label);
-    } else if (c.codec == Codec::Draco) {
-      try {
-        DracoEncoded d = encode_geobuffer_draco(c.data);
-        // The reader must get exactly the decoded chunk computed here.
-        if (decode_geobuffer_draco(d.stored, d.decoded.size()) != d.decoded)
-          throw PackError("draco: the encoded chunk does not decode to the same bytes");
-        z = std::move(d.stored);
-        draco_decoded[i] = std::move(d.decoded);
-      } catch (const PackError& e) {
-        throw PackError(label + ": " + e.what());
-      }
-    } else {
-      try {
-        z = encode_geobuffer_meshopt(c.data);
-        // The reader must get the chunk back exactly.
-        if (decode_geobuffer_meshopt(z, c.data.size()) != c.data)
-          throw PackError("meshopt: the encoded chunk does not decode to the same bytes");
-      } catch (const PackError& e) {
-        throw PackError(label + ": " + e.what());
-      }
-      if (c.codec == Codec::MeshoptZstd) {
-        std::vector<uint8_t> zz = compress(cctx.get(), z, label);
-        if (zz.size() < z.size())
-          z = std::move(zz);
-        else
-          codec = Codec::MeshoptVertexIndex;
-      }
-    }
-    // Stored as is unless encoding saves at least one byte.
-    if (z.size() < c.data.size()) {
-      compressed[i] = std::move(z);
-      codecs[i] = codec;
-    } else {
-      draco_decoded[i].clear();
-    }
-  }
-  auto decoded_size = [&](size_t i) -> uint64_t {
-    return codecs[i] == Codec::Draco ? draco_decoded[i].size() : chunks[i].data.size();
-  };
+    encoded[i].decoded_size = c.data.size();
+    if (c.codec == Codec::None || c.data.empty()) return;
+    const ChunkKey key = cache ? chunk_encoding_key(c) : ChunkKey{};
+    if (cache)
+      if (std::optional<std::vector<uint8_t>> hit = cache->get(key))
+        if (std::optional<EncodedChunk> e = parse_encoding(*hit, c)) {
+          encoded[i] = std::move(*e);
+          return;
+        }
+    encoded[i] = encode_chunk(c, chunk_label(i, c.name));
+    if (cache) cache->put(key, serialize_encoding(encoded[i]));
+  });
+  std::vector<Codec> codecs(chunks.size());
+  for (size_t i = 0; i < chunks.size(); ++i) codecs[i] = encoded[i].codec;
+  auto decoded_size = [&](size_t i) -> uint64_t { return encoded[i].decoded_size; };
   auto stored = [&](size_t i) -> const std::vector<uint8_t>& {
-    return codecs[i] != Codec::None ? compressed[i] : chunks[i].data;
+    return codecs[i] != Codec::None ? encoded[i].bytes : chunks[i].data;
   };
 
   const uint64_t toc_offset = kPackHeaderSize;

@@ -3,6 +3,8 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -24,10 +26,40 @@ struct PackChunkInput {
   std::vector<uint8_t> data;  // decoded bytes, at most kMaxDecodedChunkSize
 };
 
-// Serialises the chunks, in the given order, into pack bytes. Deterministic:
-// the same chunks give the same bytes. Throws PackError naming the chunk when
-// a name, kind, codec or size is invalid.
-std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks);
+// A content hash naming one chunk's encoding (chunk_encoding_key).
+struct ChunkKey {
+  uint64_t hi = 0;
+  uint64_t lo = 0;
+  bool operator==(const ChunkKey&) const = default;
+};
+
+// Bumped whenever an encoder's settings change (the zstd level, Draco's or
+// meshoptimizer's options), so that no earlier encoding is taken for a new one.
+inline constexpr uint32_t kChunkEncodingVersion = 1;
+
+// XXH3-128 of everything a chunk's stored form depends on: its codec and
+// decoded bytes, kChunkEncodingVersion and the zstd, meshoptimizer and Draco
+// library versions. The name and kind do not count.
+ChunkKey chunk_encoding_key(const PackChunkInput& chunk);
+
+// Encodings kept from earlier builds. Encoding at zstd level 19 or Draco is
+// most of a pack's build time, and a re-bake usually changes few chunks;
+// build_pack asks here before encoding a chunk and offers every encoding it
+// computed. get returns exactly the bytes put under the key, or nothing (a
+// damaged entry must be nothing). Called from several threads at once.
+class ChunkEncodingCache {
+ public:
+  virtual ~ChunkEncodingCache() = default;
+  virtual std::optional<std::vector<uint8_t>> get(const ChunkKey& key) = 0;
+  virtual void put(const ChunkKey& key, std::span<const uint8_t> bytes) = 0;
+};
+
+// Serialises the chunks, in the given order, into pack bytes, encoding
+// chunks in parallel (TBB). Deterministic: the same chunks give the same
+// bytes, with or without a cache, whatever the thread count. Throws
+// PackError naming the chunk when a name, kind, codec or size is invalid.
+std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
+                                ChunkEncodingCache* cache = nullptr);
 
 // build_pack, then an atomic write (temporary file and rename).
 void write_pack(const std::filesystem::path& path, const std::vector<PackChunkInput>& chunks);

@@ -121,6 +121,8 @@ TEST_F(Incremental, AChangedLeafParameterRerunsOnlyThatOpAndItsDownstream) {
       b.cached,
       (std::map<std::string, bool>{
           {"noise", false}, {"soft", false}, {"mat", false}, {"bricks", true}, {"bumpy", true}}));
+  // The unchanged export's pack chunks were not encoded again but kept.
+  EXPECT_FALSE(fs::is_empty(cache / "v1" / "chunk"));
   // The same files as a bake from scratch.
   const fs::path fresh = dir.path() / "fresh" / "files";
   ASSERT_EQ(bake(project, fresh, {"--no-cache"}).run.code, 0);

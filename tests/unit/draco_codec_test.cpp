@@ -23,6 +23,7 @@
 #include "packer/pack_builder.h"
 #include "packer/pack_records.h"
 #include "packer/program_static.h"
+#include "support/memory_chunk_cache.h"
 #include "support/pack_editing.h"
 
 namespace kiln {
@@ -154,6 +155,19 @@ TEST(DracoCodec, SmallerThanMeshoptZstdAndTheSameBytesTwice) {
     // Decoding the decoded chunk again through Draco gives it back unchanged in size and layout.
     EXPECT_EQ(decode_geobuffer_draco(a.stored, a.decoded.size()), a.decoded);
   }
+}
+
+TEST(DracoCodec, CachedEncodingKeepsTheDecodedSize) {
+  const Bytes raw = encode_geobuffer(sphere(quantised_layout()));
+  const std::vector<PackChunkInput> chunks{{"geo", ChunkKind::GeoBuffer, Codec::Draco, raw}};
+  test::MemoryChunkCache cache;
+  const Bytes uncached = build_pack(chunks);
+  EXPECT_EQ(build_pack(chunks, &cache), uncached);
+  const Bytes cached = build_pack(chunks, &cache);
+  EXPECT_EQ(cache.hits, 1u);
+  EXPECT_EQ(cached, uncached);
+  // Draco's decoded chunk is not the input, and the TOC must say its size.
+  EXPECT_EQ(PackReader(cached).chunk(0).decoded_size, encode_geobuffer_draco(raw).decoded.size());
 }
 
 TEST(DracoCodec, ExtraStreamsAreStoredAsTheyAre) {

@@ -22,6 +22,7 @@
 #include "packer/pack_builder.h"
 #include "packer/pack_records.h"
 #include "packer/program_static.h"
+#include "support/memory_chunk_cache.h"
 #include "support/pack_editing.h"
 
 namespace kiln {
@@ -131,6 +132,20 @@ TEST(GeoBufferCodec, EveryCodecDecodesToTheUncompressedChunkBytes) {
       GeoBuffer back = decode_geobuffer(r.decode(0));
       EXPECT_EQ(back.vertices, buffers[b].vertices);
       EXPECT_EQ(back.indices, buffers[b].indices);
+    }
+  }
+}
+
+TEST(GeoBufferCodec, CachedEncodingsOfEveryCodecGiveTheSamePack) {
+  for (const GeoBuffer& buffer : sample_buffers()) {
+    const Bytes raw = encode_geobuffer(buffer);
+    for (Codec codec : kCodecs) {
+      const std::vector<PackChunkInput> chunks{{"geo/x/0", ChunkKind::GeoBuffer, codec, raw}};
+      test::MemoryChunkCache cache;
+      const Bytes uncached = build_pack(chunks);
+      EXPECT_EQ(build_pack(chunks, &cache), uncached) << uint32_t(codec);
+      EXPECT_EQ(build_pack(chunks, &cache), uncached) << uint32_t(codec);
+      EXPECT_EQ(cache.hits, codec == Codec::None ? 0u : 1u) << uint32_t(codec);
     }
   }
 }

@@ -20,6 +20,7 @@
 #include "formats/pack/pack_reader.h"
 #include "formats/pack/pack_writer.h"
 #include "packer/pack_records.h"
+#include "support/memory_chunk_cache.h"
 #include "support/pack_editing.h"
 
 namespace kiln {
@@ -128,6 +129,54 @@ TEST(PackFormat, Deterministic) {
   Bytes a = build_pack(sample_chunks());
   Bytes b = build_pack(sample_chunks());
   EXPECT_EQ(a, b);
+}
+
+TEST(PackFormat, CachedEncodingsGiveTheSameBytesWithoutEncodingAgain) {
+  test::MemoryChunkCache cache;
+  const Bytes uncached = build_pack(sample_chunks());
+  EXPECT_EQ(build_pack(sample_chunks(), &cache), uncached);
+  // Every chunk with bytes and a codec was offered, the empty and raw ones not.
+  EXPECT_EQ(cache.puts, 3u);
+  EXPECT_EQ(cache.hits, 0u);
+  EXPECT_EQ(build_pack(sample_chunks(), &cache), uncached);
+  EXPECT_EQ(cache.puts, 3u);
+  EXPECT_EQ(cache.hits, 3u);
+}
+
+TEST(PackFormat, EncodingKeysDependOnCodecAndBytesNotOnName) {
+  const PackChunkInput a{"a", ChunkKind::Meta, Codec::Zstd, text_bytes("{\"x\":1}")};
+  PackChunkInput renamed = a;
+  renamed.name = "b";
+  renamed.kind = ChunkKind::Texture;
+  PackChunkInput other_codec = a;
+  other_codec.codec = Codec::None;
+  PackChunkInput other_bytes = a;
+  other_bytes.data.back() ^= 1;
+  EXPECT_EQ(chunk_encoding_key(a), chunk_encoding_key(renamed));
+  EXPECT_FALSE(chunk_encoding_key(a) == chunk_encoding_key(other_codec));
+  EXPECT_FALSE(chunk_encoding_key(a) == chunk_encoding_key(other_bytes));
+}
+
+TEST(PackFormat, CachedEncodingsThatDoNotFitTheChunkAreIgnored) {
+  test::MemoryChunkCache cache;
+  const Bytes uncached = build_pack(sample_chunks());
+  build_pack(sample_chunks(), &cache);
+  ASSERT_EQ(cache.entries.size(), 3u);
+  // Entries that cannot be an encoding of their chunk: too short, a codec the
+  // chunk did not ask for, a wrong decoded size, bytes no smaller than the chunk.
+  std::vector<std::function<void(Bytes&)>> damage = {
+      [](Bytes& b) { b.resize(5); },
+      [](Bytes& b) { put_u32(b, 0, uint32_t(Codec::Draco)); },
+      [](Bytes& b) { put_u64(b, 4, u64_at(b, 4) + 1); },
+      [](Bytes& b) { b.resize(b.size() + 400000, 0); },
+  };
+  for (size_t d = 0; d < damage.size(); ++d) {
+    test::MemoryChunkCache bad;
+    bad.entries = cache.entries;
+    for (auto& [key, bytes] : bad.entries) damage[d](bytes);
+    EXPECT_EQ(build_pack(sample_chunks(), &bad), uncached) << "damage " << d;
+    EXPECT_EQ(bad.puts, 3u) << "damage " << d;  // encoded afresh and offered again
+  }
 }
 
 TEST(PackFormat, WriterRejectsBadInput) {
