@@ -109,15 +109,16 @@ bool check_project(const fs::path& path, Diagnostics& diags, Graph* graph) {
   return true;
 }
 
-std::vector<size_t> bake_roots(const Graph& graph) {
+std::vector<size_t> bake_roots(const Graph& graph, const std::vector<bool>* wanted) {
   std::vector<size_t> roots;
   std::set<size_t> seen;
   auto want = [&](size_t node) {
     if (seen.insert(node).second) roots.push_back(node);
   };
-  for (const ResolvedExport& x : graph.exports) {
-    want(x.node);
-    for (size_t m : x.materials) want(m);
+  for (size_t i = 0; i < graph.exports.size(); ++i) {
+    if (wanted && !(*wanted)[i]) continue;
+    want(graph.exports[i].node);
+    for (size_t m : graph.exports[i].materials) want(m);
   }
   return roots;
 }
@@ -138,6 +139,11 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     if (!x.mesh.empty()) read_export_options(x, *project.docs[x.doc], diags, export_options[i]);
   }
   if (diags.has_errors()) return report;
+  // A shard bakes some exports; a whole bake all of them.
+  const bool sharded = opts.shard_exports.has_value();
+  std::vector<bool> wanted(graph.exports.size(), !sharded);
+  if (sharded)
+    for (size_t i : *opts.shard_exports) wanted.at(i) = true;
 
   std::vector<OutputFile> files;
   std::vector<PreviewBounds> export_bounds(graph.exports.size());
@@ -167,10 +173,17 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
       }
     }
 
+  if (from_cache && sharded) {
+    // The whole bake's outputs are cached: nothing is left for a shard to do.
+    report.ok = true;
+    report.ms = ms_since(t0);
+    return report;
+  }
+
   if (!from_cache) {
     const size_t first_new_diagnostic = diags.all().size();
-    // Roots: every export's mesh or texture and every material it names.
-    const std::vector<size_t> roots = bake_roots(graph);
+    // Roots: every (wanted) export's mesh or texture and every material it names.
+    const std::vector<size_t> roots = bake_roots(graph, &wanted);
     std::map<size_t, size_t> root_index;  // node -> index into roots
     for (size_t i = 0; i < roots.size(); ++i) root_index.emplace(roots[i], i);
 
@@ -228,8 +241,8 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     tbb::task_arena arena(threads);
 
     std::vector<const Material*> preview_materials;
-    for (const ResolvedExport& x : graph.exports)
-      if (!x.decl.mesh.empty())
+    for (size_t i = 0; i < graph.exports.size(); ++i)
+      if (const ResolvedExport& x = graph.exports[i]; wanted[i] && !x.decl.mesh.empty())
         for (size_t m : x.materials)
           preview_materials.push_back(std::get<std::shared_ptr<Material>>(value_of(m)).get());
     PreviewImages images;
@@ -241,6 +254,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     std::vector<std::string> errors(graph.exports.size());
     arena.execute([&] {
       tbb::parallel_for(size_t(0), graph.exports.size(), [&](size_t i) {
+        if (!wanted[i]) return;
         const ResolvedExport& x = graph.exports[i];
         ExportOutput& out = outputs[i];
         try {
@@ -279,6 +293,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     });
 
     for (size_t i = 0; i < graph.exports.size(); ++i) {
+      if (!wanted[i]) continue;
       const ResolvedExport& x = graph.exports[i];
       const JsonDocument& doc = *project.docs[x.decl.doc];
       if (!errors[i].empty()) {
@@ -307,6 +322,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     std::vector<PreviewSource> scene_sources;  // every mesh export, in export order
     meshes.reserve(outputs.size());            // scene_sources point into it
     for (size_t i = 0; i < outputs.size(); ++i) {
+      if (!wanted[i]) continue;
       ExportOutput& out = outputs[i];
       for (GltfFile& f : out.files) files.push_back({opts.out_dir / f.name, std::move(f.bytes), i});
       if (out.is_mesh) {
@@ -316,6 +332,22 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
       } else {
         textures.push_back(out.texture);
       }
+    }
+
+    if (sharded) {
+      // Encoding the share's pack chunks leaves them in the cache for the
+      // whole bake; the pack itself is that bake's to write.
+      if (opts.store) {
+        StoredChunkEncodings encodings(*opts.store);
+        arena.execute(
+            [&] { build_pack(assemble_pack(project.name, meshes, textures), &encodings); });
+      }
+      for (size_t i = 0; i < graph.exports.size(); ++i)
+        if (wanted[i])
+          report.exports.push_back({graph.exports[i].decl.name, {}, outputs[i].bounds});
+      report.ok = true;
+      report.ms = ms_since(t0);
+      return report;
     }
 
     // The scene and the pack are independent; each is built by one task.

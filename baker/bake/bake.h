@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -55,6 +56,11 @@ struct BakeOptions {
   // point: no new op starts, nothing is stored or written, and the previous
   // outputs stay as they were. Null: never.
   const std::atomic<bool>* cancel = nullptr;
+  // A share of a bake (kiln bake --shard): only these exports (indices into
+  // the graph's exports, as build_graph orders them) are evaluated and
+  // encoded, filling the caches; nothing is written, and the report's
+  // exports are these with no files. Empty optional: a whole bake.
+  std::optional<std::vector<size_t>> shard_exports;
 };
 
 struct OpReport {
@@ -103,8 +109,9 @@ struct BakeReport {
 };
 
 // The nodes a bake of `graph` evaluates: every export's mesh or texture and
-// every material it names, each once, in export order.
-std::vector<size_t> bake_roots(const Graph& graph);
+// every material it names, each once, in export order; with `wanted` only
+// those of the exports it marks.
+std::vector<size_t> bake_roots(const Graph& graph, const std::vector<bool>* wanted = nullptr);
 
 // Reads and checks a project without running anything. Returns whether it
 // had no errors; `graph` is filled when it did not.

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "baker/bake/bake.h"
+#include "baker/bake/shard.h"
 #include "baker/cache/local_cache.h"
 #include "baker/cache/result_store.h"
 #include "baker/cli/cache_command.h"
@@ -64,6 +65,8 @@ struct BakeArgs {
   bool preview_quantize = false;
   std::string cache_dir;  // empty: default_cache_dir()
   bool no_cache = false;
+  std::string shard;                     // "K/N", or empty
+  std::vector<std::string> shard_costs;  // earlier --report files
 };
 
 int run_bake(const BakeArgs& a) {
@@ -73,6 +76,24 @@ int run_bake(const BakeArgs& a) {
   std::set<std::filesystem::path> claimed;
   std::vector<BakeReport> reports;
   bool ok = true;
+  std::optional<ShardSpec> shard;
+  std::vector<std::vector<size_t>> shard_plan;
+  if (!a.shard.empty()) {
+    shard = parse_shard(a.shard);
+    if (!shard) {
+      fmt::print(stderr, "kiln: error: --shard {}: expected K/N with 1 <= K <= N <= {}\n", a.shard,
+                 kMaxShards);
+      return kExitUsage;
+    }
+    OpCosts costs;
+    try {
+      for (const std::string& f : a.shard_costs) read_op_costs(f, costs);
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "kiln: error: --shard-costs {}\n", e.what());
+      return kExitFailed;
+    }
+    shard_plan = plan_shard({a.projects.begin(), a.projects.end()}, *shard, costs);
+  }
   // One cache for every project of the run; its warnings (damaged entries,
   // an unwritable directory) never fail the bake.
   std::unique_ptr<LocalCache> cache;
@@ -84,8 +105,10 @@ int run_bake(const BakeArgs& a) {
         kDefaultCacheMaxBytes, warn);
     results = std::make_unique<StoredResults>(*cache, false, warn);
   }
-  for (const std::string& p : a.projects) {
+  for (size_t pi = 0; pi < a.projects.size(); ++pi) {
+    const std::string& p = a.projects[pi];
     BakeOptions o;
+    if (shard) o.shard_exports = shard_plan[pi];
     o.out_dir = a.out_dir;
     o.threads = a.threads;
     o.claimed_paths = &claimed;
@@ -112,7 +135,13 @@ int run_bake(const BakeArgs& a) {
       for (const FileReport& f : r.scene) written += f.written;
       written += r.pack.written;
       const size_t ran = r.ops.size() - cached;
-      if (v != Verbosity::Quiet)
+      if (shard && v != Verbosity::Quiet)
+        fmt::print(stderr,
+                   "kiln: shard {}/{} of {} ({}): {} export{}; {} op{} run, {} cached; nothing "
+                   "written (a bake without --shard writes the outputs); {:.0f} ms\n",
+                   shard->index, shard->count, r.project, p, r.exports.size(),
+                   r.exports.size() == 1 ? "" : "s", ran, ran == 1 ? "" : "s", cached, r.ms);
+      else if (v != Verbosity::Quiet)
         fmt::print(stderr,
                    "kiln: baked {} ({}): {} op{} run, {} cached; {} file{} in {}, {} written; "
                    "{:.0f} ms\n",
@@ -129,7 +158,9 @@ int run_bake(const BakeArgs& a) {
     double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     try {
-      write_file_atomic(a.report, report_json(reports, ms).dump(2) + "\n");
+      nlohmann::json j = report_json(reports, ms);
+      if (shard) j["shard"] = {{"index", shard->index}, {"count", shard->count}};
+      write_file_atomic(a.report, j.dump(2) + "\n");
     } catch (const std::exception& e) {
       fmt::print(stderr, "kiln: error: {}\n", e.what());
       return kExitFailed;
@@ -182,8 +213,18 @@ int main(int argc, char** argv) {
                      "Compress preview triangles with KHR_draco_mesh_compression");
   bake_cmd->add_flag("--preview-quantize", bake.preview_quantize,
                      "Store preview attributes as integers (KHR_mesh_quantization)");
-  bake_cmd->add_flag("--no-cache", bake.no_cache,
-                     "Compute every op; neither read nor fill the result cache");
+  CLI::Option* no_cache_flag = bake_cmd->add_flag(
+      "--no-cache", bake.no_cache, "Compute every op; neither read nor fill the result cache");
+  bake_cmd
+      ->add_option("--shard", bake.shard,
+                   "Bake share K of N of the exports into the caches and write nothing "
+                   "(docs/ci.md)")
+      ->type_name("K/N")
+      ->excludes(no_cache_flag);
+  bake_cmd
+      ->add_option("--shard-costs", bake.shard_costs,
+                   "Balance the shares by the op times in these earlier --report files")
+      ->type_name("REPORT");
   bake_cmd->add_option("--cache-dir", bake.cache_dir,
                        "Result cache directory (default: $XDG_CACHE_HOME/kiln, else "
                        "~/.cache/kiln); unused with --no-cache");
