@@ -74,9 +74,27 @@ std::vector<GltfFile> preview_files(const GltfDocument& doc, const std::string& 
   return files;
 }
 
+// The PNG of a texture whose content hash is `hash`: from the cache when it
+// holds one (kind "png", keyed by that hash and png_encoding_version()), else
+// encoded and kept there. PNG encoding is a good part of a re-bake's time
+// when only a few textures changed.
+std::vector<uint8_t> texture_png(LocalCache* store, const Hash128& hash, const Texture& t) {
+  Hasher h;
+  h.add("png");
+  h.add(png_encoding_version());
+  h.add(hash);
+  const Hash128 key = h.finish();
+  if (store)
+    if (std::optional<std::vector<uint8_t>> png = store->get("png", key)) return std::move(*png);
+  std::vector<uint8_t> png = encode_png_rgba8(t.rgba.data(), t.width, t.height);
+  if (store) store->put("png", key, png);
+  return png;
+}
+
 // PNGs of every texture the mesh exports' materials use, encoded once for the
 // exports' previews and the scene; each texture is encoded by one task.
-PreviewImages encode_preview_images(const std::vector<const Material*>& materials) {
+PreviewImages encode_preview_images(const std::vector<const Material*>& materials,
+                                    LocalCache* store) {
   std::map<Hash128, const Texture*> unique;
   for (const Material* m : materials)
     for (const MaterialTexture* t :
@@ -86,7 +104,7 @@ PreviewImages encode_preview_images(const std::vector<const Material*>& material
   std::vector<std::vector<uint8_t>> pngs(list.size());
   tbb::parallel_for(size_t(0), list.size(), [&](size_t i) {
     const Texture& t = *list[i].second;
-    pngs[i] = encode_png_rgba8(t.rgba.data(), t.width, t.height);
+    pngs[i] = texture_png(store, list[i].first, t);
   });
   PreviewImages images;
   for (size_t i = 0; i < list.size(); ++i) images.emplace(list[i].first, std::move(pngs[i]));
@@ -246,7 +264,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
         for (size_t m : x.materials)
           preview_materials.push_back(std::get<std::shared_ptr<Material>>(value_of(m)).get());
     PreviewImages images;
-    arena.execute([&] { images = encode_preview_images(preview_materials); });
+    arena.execute([&] { images = encode_preview_images(preview_materials, opts.store); });
 
     // Export processing is independent per export; each writes only its own
     // slot, so the outputs do not depend on the thread count.
@@ -284,7 +302,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
             const Texture& tex = *std::get<std::shared_ptr<Texture>>(value_of(x.node));
             out.texture = {x.decl.name, &tex, graph.nodes[x.node].hash};
             out.files.push_back(
-                {x.decl.name + ".png", encode_png_rgba8(tex.rgba.data(), tex.width, tex.height)});
+                {x.decl.name + ".png", texture_png(opts.store, graph.nodes[x.node].hash, tex)});
           }
         } catch (const std::exception& e) {
           errors[i] = e.what();
@@ -372,7 +390,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
               std::optional<StoredChunkEncodings> encodings;
               if (opts.store) encodings.emplace(*opts.store);
               pack = build_pack(assemble_pack(project.name, meshes, textures),
-                                encodings ? &*encodings : nullptr);
+                                encodings ? &*encodings : nullptr, &report.pack_build);
             } catch (...) {
               pack_error = std::current_exception();
             }
@@ -532,7 +550,12 @@ nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_
     json pj{{"name", r.project}, {"file", r.file.string()},    {"ok", r.ok},
             {"ms", r.ms},        {"peak_bytes", r.peak_bytes}, {"ops", ops},
             {"exports", exports}};
-    if (r.ok) pj["pack"] = file_json(r.pack);
+    if (r.ok) {
+      pj["pack"] = file_json(r.pack);
+      pj["pack"]["chunks_encoded"] = r.pack_build.chunks_encoded;
+      pj["pack"]["chunks_cached"] = r.pack_build.chunks_cached;
+      pj["pack"]["encode_ms"] = r.pack_build.encode_ms;
+    }
     if (r.ok && !r.scene.empty()) {
       json files = json::array();
       for (const FileReport& f : r.scene) files.push_back(file_json(f));

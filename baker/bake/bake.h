@@ -17,6 +17,7 @@
 #include "baker/graph/graph.h"
 #include "baker/ops/op_context.h"
 #include "formats/gltf/gltf_writer.h"
+#include "formats/pack/pack_writer.h"
 #include "formats/project/diagnostics.h"
 
 namespace kiln {
@@ -101,6 +102,8 @@ struct BakeReport {
   std::vector<OpReport> ops;  // ops that ran, in dependency order
   std::vector<ExportReport> exports;
   FileReport pack;
+  // How its chunks were encoded (all zero when the outputs came from the cache).
+  PackBuildStats pack_build;
   std::vector<FileReport>
       scene;  // <project>.scene.glb (and .gltf files); empty without mesh exports
   PreviewBounds scene_bounds;

@@ -57,6 +57,11 @@ std::vector<uint8_t> encode_png_rgba8(const uint16_t* rgba16, int width, int hei
   return std::vector<uint8_t>(out.begin(), out.end());
 }
 
+std::string png_encoding_version() {
+  // Bump the number whenever encode_png_rgba8 changes what it writes.
+  return std::string("kiln png 1, OpenImageIO ") + OIIO_VERSION_STRING;
+}
+
 void write_png_rgba8(const std::filesystem::path& path, const uint16_t* rgba16, int width,
                      int height) {
   std::vector<uint8_t> png;

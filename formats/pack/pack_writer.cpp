@@ -1,5 +1,6 @@
 #include "formats/pack/pack_writer.h"
 
+#include <chrono>
 #include <cstring>
 #include <memory>
 #include <optional>
@@ -175,7 +176,7 @@ ChunkKey chunk_encoding_key(const PackChunkInput& chunk) {
 }
 
 std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
-                                ChunkEncodingCache* cache) {
+                                ChunkEncodingCache* cache, PackBuildStats* stats) {
   std::set<std::string_view> names;
   for (size_t i = 0; i < chunks.size(); ++i) check_input(i, chunks[i], names);
   if (chunks.size() > UINT32_MAX) throw PackError("too many chunks");
@@ -184,6 +185,7 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
   // laid out. Each chunk is encoded on its own, so the order in which the
   // tasks run cannot change any byte.
   std::vector<EncodedChunk> encoded(chunks.size());
+  std::vector<double> encode_ms(chunks.size(), -1.0);  // -1: not encoded here
   tbb::parallel_for(size_t(0), chunks.size(), size_t(1), [&](size_t i) {
     const PackChunkInput& c = chunks[i];
     encoded[i].decoded_size = c.data.size();
@@ -195,9 +197,24 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
           encoded[i] = std::move(*e);
           return;
         }
+    const auto t0 = std::chrono::steady_clock::now();
     encoded[i] = encode_chunk(c, chunk_label(i, c.name));
+    encode_ms[i] =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (cache) cache->put(key, serialize_encoding(encoded[i]));
   });
+  if (stats) {
+    *stats = {};
+    for (size_t i = 0; i < chunks.size(); ++i) {
+      if (chunks[i].codec == Codec::None || chunks[i].data.empty()) continue;
+      if (encode_ms[i] < 0.0) {
+        ++stats->chunks_cached;
+      } else {
+        ++stats->chunks_encoded;
+        stats->encode_ms += encode_ms[i];
+      }
+    }
+  }
   std::vector<Codec> codecs(chunks.size());
   for (size_t i = 0; i < chunks.size(); ++i) codecs[i] = encoded[i].codec;
   auto decoded_size = [&](size_t i) -> uint64_t { return encoded[i].decoded_size; };

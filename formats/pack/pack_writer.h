@@ -54,12 +54,20 @@ class ChunkEncodingCache {
   virtual void put(const ChunkKey& key, std::span<const uint8_t> bytes) = 0;
 };
 
+// What one build_pack spent on encoding.
+struct PackBuildStats {
+  size_t chunks_encoded = 0;  // encoded by this build
+  size_t chunks_cached = 0;   // taken from the ChunkEncodingCache
+  double encode_ms = 0.0;     // the encoded chunks' encoding times, summed
+};
+
 // Serialises the chunks, in the given order, into pack bytes, encoding
 // chunks in parallel (TBB). Deterministic: the same chunks give the same
 // bytes, with or without a cache, whatever the thread count. Throws
 // PackError naming the chunk when a name, kind, codec or size is invalid.
 std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
-                                ChunkEncodingCache* cache = nullptr);
+                                ChunkEncodingCache* cache = nullptr,
+                                PackBuildStats* stats = nullptr);
 
 // build_pack, then an atomic write (temporary file and rename).
 void write_pack(const std::filesystem::path& path, const std::vector<PackChunkInput>& chunks);

@@ -121,8 +121,13 @@ TEST_F(Incremental, AChangedLeafParameterRerunsOnlyThatOpAndItsDownstream) {
       b.cached,
       (std::map<std::string, bool>{
           {"noise", false}, {"soft", false}, {"mat", false}, {"bricks", true}, {"bumpy", true}}));
-  // The unchanged export's pack chunks were not encoded again but kept.
+  // The unchanged export's pack chunks were kept to be used again, and the
+  // report says how many came from there.
+  EXPECT_GT(b.report["projects"][0]["pack"]["chunks_cached"].get<int>(), 0);
+  EXPECT_GT(b.report["projects"][0]["pack"]["chunks_encoded"].get<int>(), 0);
   EXPECT_FALSE(fs::is_empty(cache / "v1" / "chunk"));
+  // So were the PNGs of textures that did not change.
+  EXPECT_FALSE(fs::is_empty(cache / "v1" / "png"));
   // The same files as a bake from scratch.
   const fs::path fresh = dir.path() / "fresh" / "files";
   ASSERT_EQ(bake(project, fresh, {"--no-cache"}).run.code, 0);
