@@ -1,7 +1,10 @@
 #include "formats/pack/pack_writer.h"
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstring>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
@@ -9,6 +12,7 @@
 
 #include <meshoptimizer.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 #include <zstd.h>
 #define XXH_INLINE_ALL
 #include <xxhash.h>
@@ -183,30 +187,59 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
 
   // Stored bytes first, so that every offset is known before anything is
   // laid out. Each chunk is encoded on its own, so the order in which the
-  // tasks run cannot change any byte.
+  // tasks run cannot change any byte; chunks of the same bytes and codec
+  // (a texture stored as sRGB and linear) are encoded once.
   std::vector<EncodedChunk> encoded(chunks.size());
-  std::vector<double> encode_ms(chunks.size(), -1.0);  // -1: not encoded here
+  std::vector<ChunkKey> keys(chunks.size());
+  auto encodable = [&](size_t i) {
+    return chunks[i].codec != Codec::None && !chunks[i].data.empty();
+  };
   tbb::parallel_for(size_t(0), chunks.size(), size_t(1), [&](size_t i) {
-    const PackChunkInput& c = chunks[i];
-    encoded[i].decoded_size = c.data.size();
-    if (c.codec == Codec::None || c.data.empty()) return;
-    const ChunkKey key = cache ? chunk_encoding_key(c) : ChunkKey{};
-    if (cache)
-      if (std::optional<std::vector<uint8_t>> hit = cache->get(key))
-        if (std::optional<EncodedChunk> e = parse_encoding(*hit, c)) {
-          encoded[i] = std::move(*e);
-          return;
-        }
-    const auto t0 = std::chrono::steady_clock::now();
-    encoded[i] = encode_chunk(c, chunk_label(i, c.name));
-    encode_ms[i] =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    if (cache) cache->put(key, serialize_encoding(encoded[i]));
+    encoded[i].decoded_size = chunks[i].data.size();
+    if (encodable(i)) keys[i] = chunk_encoding_key(chunks[i]);
   });
+  std::vector<size_t> first(chunks.size());  // the chunk whose encoding i takes
+  std::vector<size_t> todo;                  // chunks to encode or look up
+  std::map<std::pair<uint64_t, uint64_t>, size_t> seen;
+  for (size_t i = 0; i < chunks.size(); ++i) {
+    first[i] = i;
+    if (!encodable(i)) continue;
+    auto [it, inserted] = seen.emplace(std::pair(keys[i].hi, keys[i].lo), i);
+    first[i] = it->second;
+    if (inserted) todo.push_back(i);
+  }
+  // Largest first, each worker taking the next, so that one big chunk
+  // started last does not leave the other workers idle at the end.
+  std::stable_sort(todo.begin(), todo.end(), [&](size_t a, size_t b) {
+    return chunks[a].data.size() > chunks[b].data.size();
+  });
+  std::vector<double> encode_ms(chunks.size(), -1.0);  // -1: not encoded here
+  std::atomic<size_t> next{0};
+  const int workers =
+      std::max(1, std::min(tbb::this_task_arena::max_concurrency(), int(todo.size())));
+  tbb::parallel_for(0, workers, 1, [&](int) {
+    for (size_t k; (k = next.fetch_add(1)) < todo.size();) {
+      const size_t i = todo[k];
+      const PackChunkInput& c = chunks[i];
+      if (cache)
+        if (std::optional<std::vector<uint8_t>> hit = cache->get(keys[i]))
+          if (std::optional<EncodedChunk> e = parse_encoding(*hit, c)) {
+            encoded[i] = std::move(*e);
+            continue;
+          }
+      const auto t0 = std::chrono::steady_clock::now();
+      encoded[i] = encode_chunk(c, chunk_label(i, c.name));
+      encode_ms[i] =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      if (cache) cache->put(keys[i], serialize_encoding(encoded[i]));
+    }
+  });
+  for (size_t i = 0; i < chunks.size(); ++i)
+    if (first[i] != i) encoded[i] = encoded[first[i]];
   if (stats) {
     *stats = {};
     for (size_t i = 0; i < chunks.size(); ++i) {
-      if (chunks[i].codec == Codec::None || chunks[i].data.empty()) continue;
+      if (!encodable(i)) continue;
       if (encode_ms[i] < 0.0) {
         ++stats->chunks_cached;
       } else {

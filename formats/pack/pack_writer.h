@@ -57,7 +57,7 @@ class ChunkEncodingCache {
 // What one build_pack spent on encoding.
 struct PackBuildStats {
   size_t chunks_encoded = 0;  // encoded by this build
-  size_t chunks_cached = 0;   // taken from the ChunkEncodingCache
+  size_t chunks_cached = 0;   // taken from the ChunkEncodingCache or an identical chunk
   double encode_ms = 0.0;     // the encoded chunks' encoding times, summed
 };
 

@@ -138,9 +138,29 @@ TEST(PackFormat, CachedEncodingsGiveTheSameBytesWithoutEncodingAgain) {
   // Every chunk with bytes and a codec was offered, the empty and raw ones not.
   EXPECT_EQ(cache.puts, 3u);
   EXPECT_EQ(cache.hits, 0u);
-  EXPECT_EQ(build_pack(sample_chunks(), &cache), uncached);
+  PackBuildStats stats;
+  EXPECT_EQ(build_pack(sample_chunks(), &cache, &stats), uncached);
   EXPECT_EQ(cache.puts, 3u);
   EXPECT_EQ(cache.hits, 3u);
+  EXPECT_EQ(stats.chunks_cached, 3u);
+  EXPECT_EQ(stats.chunks_encoded, 0u);
+  EXPECT_EQ(stats.encode_ms, 0.0);
+}
+
+TEST(PackFormat, IdenticalChunksAreEncodedOnce) {
+  const Bytes big = repetitive_bytes(300000);
+  const std::vector<PackChunkInput> chunks{
+      {"tex/a-srgb", ChunkKind::Texture, Codec::Zstd, big},
+      {"tex/a-linear", ChunkKind::Texture, Codec::Zstd, big},
+      {"other", ChunkKind::Meta, Codec::Zstd, text_bytes("{}")}};
+  PackBuildStats stats;
+  const Bytes pack = build_pack(chunks, nullptr, &stats);
+  EXPECT_EQ(stats.chunks_encoded, 2u);
+  EXPECT_EQ(stats.chunks_cached, 1u);
+  PackReader r{std::span<const uint8_t>(pack)};
+  EXPECT_EQ(r.decode(0), big);
+  EXPECT_EQ(r.decode(1), big);
+  EXPECT_EQ(r.chunk(0).stored_size, r.chunk(1).stored_size);
 }
 
 TEST(PackFormat, EncodingKeysDependOnCodecAndBytesNotOnName) {
