@@ -532,8 +532,7 @@ class GraphBuilder {
       // A file parameter's content matters, not just its name.
       for (const ParamSpec& ps : n.spec->params) {
         if (ps.type != ParamType::File) continue;
-        fs::path f = n.params[ps.name].get<std::string>();
-        h.add_file((f.is_absolute() ? f : n.dir / f).string());
+        h.add_file(resolve_param_file(n.dir, n.params[ps.name].get<std::string>()).string());
       }
       for (size_t k = 0; k < n.inputs.size(); ++k) {
         h.add(n.input_names[k]);

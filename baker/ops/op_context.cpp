@@ -1,5 +1,7 @@
 #include "baker/ops/op_context.h"
 
+#include "baker/ops/registry.h"
+
 namespace kiln {
 
 glm::vec2 OpContext::param_vec2(const char* name) const {
@@ -18,8 +20,7 @@ glm::vec4 OpContext::param_color(const char* name) const {
 }
 
 std::filesystem::path OpContext::param_file(const char* name) const {
-  std::filesystem::path p = params_.at(name).get<std::string>();
-  return p.is_absolute() ? p : dir_ / p;
+  return resolve_param_file(dir_, params_.at(name).get<std::string>());
 }
 
 void OpContext::log(std::string message, std::string param) {

@@ -2,6 +2,7 @@
 // output and parameters in one registration beside its implementation.
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
@@ -44,6 +45,11 @@ struct ParamSpec {
   // A path relative to the project file that names the op.
   static ParamSpec Path(std::string name, std::string def, std::string doc);
 };
+
+// The file a File parameter names: `value` itself when absolute, else `value`
+// relative to `dir`, the directory of the project file that declares the op.
+std::filesystem::path resolve_param_file(const std::filesystem::path& dir,
+                                         const std::string& value);
 
 struct InputSpec {
   std::string name;

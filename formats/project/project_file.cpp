@@ -83,14 +83,17 @@ class Loader {
   void load_root_text(std::string_view text, const std::string& file) {
     p_.file = file;
     fs::path abs = fs::absolute(file).lexically_normal();
+    p_.sources.push_back(abs);
     add_doc(text, file, abs, /*root=*/true);
   }
 
   void load_root_file(const fs::path& path) {
     p_.file = path;
+    const fs::path abs = fs::absolute(path).lexically_normal();
+    p_.sources.push_back(abs);
     std::string text;
     if (!read_text(path, path.string(), text)) return;
-    add_doc(text, path.string(), fs::absolute(path).lexically_normal(), true);
+    add_doc(text, path.string(), abs, true);
   }
 
  private:
@@ -233,6 +236,7 @@ class Loader {
       std::string shown = (fs::path(doc(di).file).parent_path() / rel).lexically_normal().string();
       std::string text;
       std::error_code ec;
+      p_.sources.push_back(target);
       if (!fs::is_regular_file(target, ec)) {
         d_.error(doc(di), ptr, "",
                  fmt::format("cannot include \"{}\": {}", rel,

@@ -65,6 +65,9 @@ struct Project {
   std::vector<std::filesystem::path> doc_dirs;  // directory of each doc, for relative paths
   std::vector<OpDecl> ops;                      // root's ops first, then includes' in order
   std::vector<ExportDecl> exports;              // the root file's exports only
+  // Every project file reading went to, absolute: the root and each include
+  // reached, also those missing or unparsable (what `kiln watch` watches).
+  std::vector<std::filesystem::path> sources;
 
   const JsonDocument& doc_of(const OpDecl& op) const { return *docs[op.doc]; }
 };
