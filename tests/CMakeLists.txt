@@ -13,6 +13,11 @@ foreach(src ${KILN_UNIT_TEST_SOURCES})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
 
+# The set of files `kiln watch` watches is computed beside the command.
+target_sources(watched_files_test PRIVATE ${PROJECT_SOURCE_DIR}/baker/cli/watch.cpp
+  ${PROJECT_SOURCE_DIR}/baker/cli/stop_signals.cpp)
+target_link_libraries(watched_files_test PRIVATE CLI11::CLI11)
+
 # Benchmarks are built, not run by ctest: `build/tests/kiln_bench`.
 file(GLOB KILN_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
 if(KILN_BENCH_SOURCES)

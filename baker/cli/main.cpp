@@ -1,4 +1,4 @@
-// The `kiln` command: bake, check, ops, schema, inspect, view, cache, explain.
+// The `kiln` command: bake, watch, check, ops, schema, inspect, view, cache, explain.
 #include <unistd.h>
 
 #include <chrono>
@@ -17,6 +17,7 @@
 #include "baker/cli/inspect.h"
 #include "baker/cli/progress.h"
 #include "baker/cli/view.h"
+#include "baker/cli/watch.h"
 #include "baker/graph/project_schema.h"
 #include "baker/ops/registry.h"
 #include "formats/io/atomic_file.h"
@@ -188,6 +189,9 @@ int main(int argc, char** argv) {
                        "Result cache directory (default: $XDG_CACHE_HOME/kiln, else "
                        "~/.cache/kiln); unused with --no-cache");
 
+  WatchArgs watch;
+  CLI::App* watch_cmd = add_watch_command(app, watch);
+
   std::vector<std::string> check_projects;
   CLI::App* check_cmd =
       app.add_subcommand("check", "Validate projects without baking; list every error");
@@ -238,6 +242,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*bake_cmd) return run_bake(bake);
+    if (*watch_cmd) return run_watch(watch);
     if (*check_cmd) return run_check(check_projects);
     if (*ops_cmd) return run_ops(ops_json, ops_md);
     if (*schema_cmd) {
