@@ -78,7 +78,7 @@ std::vector<GltfFile> preview_files(const GltfDocument& doc, const std::string& 
 // holds one (kind "png", keyed by that hash and png_encoding_version()), else
 // encoded and kept there. PNG encoding is a good part of a re-bake's time
 // when only a few textures changed.
-std::vector<uint8_t> texture_png(LocalCache* store, const Hash128& hash, const Texture& t) {
+std::vector<uint8_t> texture_png(CacheStore* store, const Hash128& hash, const Texture& t) {
   Hasher h;
   h.add("png");
   h.add(png_encoding_version());
@@ -94,7 +94,7 @@ std::vector<uint8_t> texture_png(LocalCache* store, const Hash128& hash, const T
 // PNGs of every texture the mesh exports' materials use, encoded once for the
 // exports' previews and the scene; each texture is encoded by one task.
 PreviewImages encode_preview_images(const std::vector<const Material*>& materials,
-                                    LocalCache* store) {
+                                    CacheStore* store) {
   std::map<Hash128, const Texture*> unique;
   for (const Material* m : materials)
     for (const MaterialTexture* t :

@@ -22,7 +22,7 @@
 
 namespace kiln {
 
-class LocalCache;
+class CacheStore;
 
 struct BakeProgress {
   size_t done = 0;
@@ -52,7 +52,7 @@ struct BakeOptions {
   // for `kiln explain`, and where a bake's outputs are kept as one entry
   // (baker/bake/output_bundle.h): a bake whose exports are all unchanged
   // writes them from there without evaluating anything. Null: neither.
-  LocalCache* store = nullptr;
+  CacheStore* store = nullptr;
   // Once this reads true (a SIGINT, say), the bake stops at its next safe
   // point: no new op starts, nothing is stored or written, and the previous
   // outputs stay as they were. Null: never.

@@ -15,6 +15,7 @@
 #include <string_view>
 #include <vector>
 
+#include "baker/cache/cache_store.h"
 #include "baker/graph/hash.h"
 
 namespace kiln {
@@ -84,7 +85,7 @@ struct CacheRemoved {
 // written costs one warning, at the first put that fails, and from then on
 // puts store nothing; gets still find whatever valid entries it has (none,
 // when it could not be created).
-class LocalCache {
+class LocalCache final : public CacheStore {
  public:
   using WarningFn = std::function<void(const std::string&)>;
 
@@ -108,13 +109,13 @@ class LocalCache {
   // process is pruning right then). Returns false, storing nothing, when the
   // directory is unusable (see above) or the entry alone would be larger
   // than that target.
-  bool put(std::string_view kind, const Hash128& key, std::span<const uint8_t> bytes);
+  bool put(std::string_view kind, const Hash128& key, std::span<const uint8_t> bytes) override;
 
   // The bytes stored under (kind, key), or empty on a miss. A damaged entry
   // (bad frame, checksum mismatch, truncated) is a miss too: it is reported
   // to on_warning and removed. A hit counts as a use: it refreshes the
   // entry's modification time, which eviction goes by.
-  std::optional<std::vector<uint8_t>> get(std::string_view kind, const Hash128& key);
+  std::optional<std::vector<uint8_t>> get(std::string_view kind, const Hash128& key) override;
 
   // Whether an entry exists under (kind, key), by one stat: its content is
   // not checked (get may still miss) and this is not a use for eviction.
@@ -135,7 +136,7 @@ class LocalCache {
 
   // Where (kind, key) is stored: <dir>/v1/<kind>/<first 2 hex digits>/<hex>.
   // Throws std::invalid_argument on a malformed kind.
-  std::filesystem::path entry_path(std::string_view kind, const Hash128& key) const;
+  std::filesystem::path entry_path(std::string_view kind, const Hash128& key) const override;
 
   // The directory given to the constructor.
   const std::filesystem::path& dir() const { return dir_; }

@@ -51,7 +51,7 @@ std::optional<CachedResult> decode_cached_result(std::span<const uint8_t> bytes,
   return r;
 }
 
-StoredResults::StoredResults(LocalCache& cache, bool read_only, LocalCache::WarningFn on_warning)
+StoredResults::StoredResults(CacheStore& cache, bool read_only, LocalCache::WarningFn on_warning)
     : cache_(cache), read_only_(read_only), on_warning_(std::move(on_warning)) {}
 
 std::optional<CachedResult> StoredResults::load(const Hash128& op_hash) {

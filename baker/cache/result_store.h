@@ -8,7 +8,7 @@
 
 namespace kiln {
 
-// The evaluator's ResultCache over a LocalCache: each result is stored under
+// The evaluator's ResultCache over a CacheStore: each result is stored under
 // kind "value" and the op's content hash, as its log lines (JSON) followed by
 // encode_value's bytes. An entry that does not decode is a miss and a
 // warning; it is then overwritten by the op's new result.
@@ -16,13 +16,13 @@ class StoredResults final : public ResultCache {
  public:
   // `read_only`: looks results up but stores none (a job that may read a
   // shared cache but must not fill it).
-  StoredResults(LocalCache& cache, bool read_only = false, LocalCache::WarningFn on_warning = {});
+  StoredResults(CacheStore& cache, bool read_only = false, LocalCache::WarningFn on_warning = {});
 
   std::optional<CachedResult> load(const Hash128& op_hash) override;
   void store(const Hash128& op_hash, const CachedResult& result) override;
 
  private:
-  LocalCache& cache_;
+  CacheStore& cache_;
   bool read_only_;
   LocalCache::WarningFn on_warning_;
 };
