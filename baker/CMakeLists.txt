@@ -8,6 +8,9 @@ target_link_libraries(kiln_core PUBLIC kiln_project_format kiln_opensubdiv glm::
   nlohmann_json::nlohmann_json OpenImageIO::OpenImageIO embree)
 # The value codec (cache/value_codec.cpp) compresses cached op results.
 target_link_libraries(kiln_core PRIVATE zstd::libzstd_shared)
+# The remote cache (cache/remote_cache.cpp) speaks HTTP and hashes with
+# SHA-256; tests serve it from in-process cpp-httplib servers.
+target_link_libraries(kiln_core PUBLIC PkgConfig::CPPHTTPLIB PRIVATE OpenSSL::Crypto)
 
 # Operators register themselves at static-initialisation time, so nothing
 # references their object files: in a static library the linker would drop

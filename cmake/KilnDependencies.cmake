@@ -63,6 +63,10 @@ if(PKG_CONFIG_FOUND)
 endif()
 kiln_require(CPPHTTPLIB_FOUND libcpp-httplib-dev "cpp-httplib")
 
+# SHA-256 of the remote cache protocol.
+find_package(OpenSSL QUIET)
+kiln_require(OPENSSL_FOUND libssl-dev "OpenSSL")
+
 # OpenSubdiv's CMake config names static libraries Debian does not ship.
 find_path(OPENSUBDIV_INCLUDE_DIR opensubdiv/far/topologyRefiner.h)
 find_library(OPENSUBDIV_CPU_LIBRARY osdCPU)

@@ -12,6 +12,7 @@
 #include "baker/bake/bake.h"
 #include "baker/bake/shard.h"
 #include "baker/cache/local_cache.h"
+#include "baker/cache/remote_cache.h"
 #include "baker/cache/result_store.h"
 #include "baker/cli/cache_command.h"
 #include "baker/cli/explain.h"
@@ -68,6 +69,8 @@ struct BakeArgs {
   bool no_cache = false;
   std::string shard;                     // "K/N", or empty
   std::vector<std::string> shard_costs;  // earlier --report files
+  std::string remote_cache;              // empty: none
+  bool remote_cache_readonly = false;
 };
 
 int run_bake(const BakeArgs& a) {
@@ -98,13 +101,30 @@ int run_bake(const BakeArgs& a) {
   // One cache for every project of the run; its warnings (damaged entries,
   // an unwritable directory) never fail the bake.
   std::unique_ptr<LocalCache> cache;
+  std::unique_ptr<RemoteCache> remote;
+  std::unique_ptr<TieredCache> tiered;
+  CacheStore* store = nullptr;
   std::unique_ptr<StoredResults> results;
   if (!a.no_cache) {
     auto warn = [](const std::string& m) { fmt::print(stderr, "kiln: warning: {}\n", m); };
     cache = std::make_unique<LocalCache>(
         a.cache_dir.empty() ? default_cache_dir() : std::filesystem::path(a.cache_dir),
         kDefaultCacheMaxBytes, warn);
-    results = std::make_unique<StoredResults>(*cache, false, warn);
+    store = cache.get();
+    if (!a.remote_cache.empty()) {
+      std::string why;
+      std::optional<RemoteUrl> url = parse_remote_url(a.remote_cache, why);
+      if (!url) {  // the option's check already rejected it
+        fmt::print(stderr, "kiln: error: --remote-cache {}: {}\n", a.remote_cache, why);
+        return kExitUsage;
+      }
+      RemoteOptions ro;
+      ro.read_only = a.remote_cache_readonly;
+      remote = std::make_unique<RemoteCache>(*url, ro, warn);
+      tiered = std::make_unique<TieredCache>(*cache, *remote);
+      store = tiered.get();
+    }
+    results = std::make_unique<StoredResults>(*store, false, warn);
   }
   for (size_t pi = 0; pi < a.projects.size(); ++pi) {
     const std::string& p = a.projects[pi];
@@ -117,7 +137,7 @@ int run_bake(const BakeArgs& a) {
     o.preview.draco = a.preview_draco;
     o.preview.quantize = a.preview_quantize;
     o.cache = results.get();
-    o.store = cache.get();
+    o.store = store;
     o.on_progress = [&](const BakeProgress& e) { progress.on_event(e); };
     if (v == Verbosity::Verbose) fmt::print(stderr, "kiln: baking {}\n", p);
     Diagnostics d;
@@ -229,6 +249,19 @@ int main(int argc, char** argv) {
   bake_cmd->add_option("--cache-dir", bake.cache_dir,
                        "Result cache directory (default: $XDG_CACHE_HOME/kiln, else "
                        "~/.cache/kiln); unused with --no-cache");
+  auto* remote_cache = bake_cmd
+                           ->add_option("--remote-cache", bake.remote_cache,
+                                        "Also share op results and outputs through this HTTP cache "
+                                        "(bazel-remote, WebDAV): http://HOST[:PORT][/PREFIX]")
+                           ->check([](const std::string& text) {
+                             std::string why;
+                             return parse_remote_url(text, why) ? std::string() : why;
+                           })
+                           ->excludes(no_cache_flag);
+  bake_cmd
+      ->add_flag("--remote-cache-readonly", bake.remote_cache_readonly,
+                 "Only read from --remote-cache; never upload")
+      ->needs(remote_cache);
 
   WatchArgs watch;
   CLI::App* watch_cmd = add_watch_command(app, watch);
