@@ -387,6 +387,8 @@ std::unique_ptr<httplib::Client> RemoteCache::connect() const {
   client->set_write_timeout(options_.io_timeout);
   // A get asks for the /ac/ entry, then the blob: one connection for both.
   client->set_keep_alive(true);
+  // Requests are small and answered at once: do not wait to fill packets.
+  client->set_tcp_nodelay(true);
   return client;
 }
 
