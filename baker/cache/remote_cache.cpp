@@ -530,18 +530,18 @@ bool RemoteCache::put(std::string_view kind, const Hash128& key, std::span<const
 // --- tiers ---
 
 TieredCache::TieredCache(LocalCache& local, RemoteCache& remote,
-                         std::set<std::string, std::less<>> remote_kinds)
-    : local_(local), remote_(remote), remote_kinds_(std::move(remote_kinds)) {}
+                         std::set<std::string, std::less<>> local_kinds)
+    : local_(local), remote_(remote), local_kinds_(std::move(local_kinds)) {}
 
 bool TieredCache::put(std::string_view kind, const Hash128& key, std::span<const uint8_t> bytes) {
   const bool stored = local_.put(kind, key, bytes);
-  if (remote_kinds_.count(kind)) remote_.put(kind, key, bytes);
+  if (!local_kinds_.count(kind)) remote_.put(kind, key, bytes);
   return stored;
 }
 
 std::optional<std::vector<uint8_t>> TieredCache::get(std::string_view kind, const Hash128& key) {
   if (std::optional<std::vector<uint8_t>> bytes = local_.get(kind, key)) return bytes;
-  if (!remote_kinds_.count(kind)) return std::nullopt;
+  if (local_kinds_.count(kind)) return std::nullopt;
   std::optional<std::vector<uint8_t>> bytes = remote_.get(kind, key);
   if (bytes) local_.put(kind, key, *bytes);
   return bytes;

@@ -130,12 +130,14 @@ class RemoteCache {
 
 // The local cache in front of a remote one. get: the local entry, else the
 // remote one, which is then stored locally. put: locally, then remotely.
-// Only `remote_kinds` go remote: manifests (`kiln explain`'s data, keyed by
-// this machine's project paths) mean nothing elsewhere.
+// `local_kinds` never go remote: manifests (`kiln explain`'s data, keyed by
+// this machine's project paths) mean nothing elsewhere. Every other kind
+// (op results, outputs, pack chunks, PNGs) is content-keyed and shared, so
+// that what one machine (or one --shard job) baked, another loads.
 class TieredCache final : public CacheStore {
  public:
   TieredCache(LocalCache& local, RemoteCache& remote,
-              std::set<std::string, std::less<>> remote_kinds = {"value", "output"});
+              std::set<std::string, std::less<>> local_kinds = {"manifest"});
 
   // Returns whether the local cache stored it; the upload's failures are
   // warnings only.
@@ -147,7 +149,7 @@ class TieredCache final : public CacheStore {
  private:
   LocalCache& local_;
   RemoteCache& remote_;
-  std::set<std::string, std::less<>> remote_kinds_;
+  std::set<std::string, std::less<>> local_kinds_;
 };
 
 }  // namespace kiln

@@ -11,7 +11,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -20,6 +19,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
+#include "baker/cache/local_cache.h"
 #include "support/run_kiln.h"
 #include "support/temp_dir.h"
 
@@ -169,15 +169,16 @@ TEST_F(RemoteCacheNginx, ASecondMachineDownloadsEveryResultAndWritesTheSameBytes
   EXPECT_EQ(a.run.err.find("warning"), std::string::npos) << a.run.err;
   EXPECT_FALSE(ops_run(a).empty());
   std::map<std::string, std::string> uploaded = tree(nginx.root() / "kiln/ci");
-  std::set<std::string> results;  // distinct op hashes: one entry each
-  for (const json& op : a.report["ops"]) results.insert(op["hash"].get<std::string>());
+  // Every local entry but the manifests went up: one /ac/ entry each.
+  uint64_t shared = 0;
+  for (const auto& [kind, usage] : kiln::LocalCache(tmp.path() / "a/cache").stats().kinds)
+    if (kind != "manifest") shared += usage.entries;
   size_t blobs = 0, entries = 0;
   for (const auto& [path, bytes] : uploaded) {
     blobs += path.starts_with("cas/");
     entries += path.starts_with("ac/");
   }
-  // One op result per op that ran, and the bake's outputs.
-  EXPECT_EQ(entries, results.size() + 1);
+  EXPECT_EQ(entries, shared);
   EXPECT_GE(blobs, 2u);
 
   // Another machine: an empty local cache. The whole bake's outputs come from the remote.
@@ -197,6 +198,30 @@ TEST_F(RemoteCacheNginx, ASecondMachineDownloadsEveryResultAndWritesTheSameBytes
   EXPECT_EQ(slurp(c.out / "materials.kpack"), slurp(a.out / "materials.kpack"));
   EXPECT_EQ(tree(nginx.root() / "kiln/ci").size(), uploaded.size() + 2)
       << "only the new outputs entry and its blob were uploaded";
+}
+
+TEST_F(RemoteCacheNginx, ShardsOnTwoMachinesFillItForALastBakeOnAThird) {
+  const std::string url = nginx.url("/shards");
+  for (const char* share : {"1/2", "2/2"}) {
+    Bake s = bake(tmp.path() / (std::string("share") + share[0]),
+                  {"--remote-cache", url, "--shard", share});
+    ASSERT_EQ(s.run.code, 0) << s.run.err;
+  }
+  Bake last = bake(tmp.path() / "last", {"--remote-cache", url});
+  ASSERT_EQ(last.run.code, 0) << last.run.err;
+  EXPECT_FALSE(last.report["ops"].empty());
+  EXPECT_TRUE(ops_run(last).empty()) << last.report.dump(1);
+
+  // The same shares through one local cache directory: the remote serves the
+  // last bake as well, pack chunks included, and it writes the same bytes.
+  const fs::path one = tmp.path() / "one";
+  for (const char* share : {"1/2", "2/2"}) ASSERT_EQ(bake(one, {"--shard", share}).run.code, 0);
+  Bake local = bake(one, {});
+  ASSERT_EQ(local.run.code, 0) << local.run.err;
+  const json& pack = last.report["projects"][0]["pack"];
+  EXPECT_GT(pack["chunks_cached"].get<int>(), 0) << pack.dump();
+  EXPECT_EQ(pack["chunks_cached"], local.report["projects"][0]["pack"]["chunks_cached"]);
+  EXPECT_EQ(tree(last.out), tree(local.out));
 }
 
 TEST_F(RemoteCacheNginx, ReadOnlyBakesReadButUploadNothing) {
