@@ -374,6 +374,9 @@ void RemoteCache::warn(const std::string& message) {
 }
 
 void RemoteCache::note_failure(const std::string& message) {
+  // Requests still in flight when the remote was switched off fail quietly:
+  // the switch-off was the last word on it.
+  if (switched_off_) return;
   warn(message);
   if (++failures_in_a_row_ >= options_.max_failures_in_a_row && !switched_off_.exchange(true))
     warn(fmt::format("switched off for the rest of this run after {} failed requests in a row",

@@ -253,6 +253,7 @@ int main(int argc, char** argv) {
                            ->add_option("--remote-cache", bake.remote_cache,
                                         "Also share op results and outputs through this HTTP cache "
                                         "(bazel-remote, WebDAV): http://HOST[:PORT][/PREFIX]")
+                           ->type_name("URL")
                            ->check([](const std::string& text) {
                              std::string why;
                              return parse_remote_url(text, why) ? std::string() : why;

@@ -399,6 +399,7 @@ TEST(RemoteCache, ServerErrorsAreRetriedThenSwitchTheRemoteOff) {
   EXPECT_FALSE(cache.enabled());
   EXPECT_TRUE(w.any_contains("HTTP 500"));
   EXPECT_TRUE(w.any_contains("switched off"));
+  EXPECT_EQ(w.size(), 2u) << "one warning for the request, one for switching off";
   EXPECT_FALSE(cache.get("value", kKey));
   EXPECT_FALSE(cache.put("value", kKey, kBlob));
   EXPECT_EQ(server.requests, 3) << "nothing asked once switched off";
