@@ -283,7 +283,6 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
             const ExportOptions& options = export_options[i];
             out.mesh.program = x.decl.program;
             out.mesh.compression = options.compression;
-            out.mesh.geobuffers = build_program(mesh, options.program);
             for (size_t m : x.materials)
               out.mesh.materials.push_back(std::get<std::shared_ptr<Material>>(value_of(m)).get());
             const GraphNode& node = graph.nodes[x.node];
@@ -294,10 +293,29 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
                            &out.mesh.geobuffers,
                            out.mesh.materials,
                            !mesh.corner_tangent.empty()};
-            PreviewBuilder preview(x.decl.name, images);
-            preview.add(out.preview);
-            out.bounds = bounds_of(preview);
-            out.files = preview_files(preview.document(), x.decl.name, opts);
+            // An export whose mesh, materials and declaration did not change
+            // takes its GeoBuffers and previews from the cache.
+            const Hash128 key = opts.store ? export_entry_key(graph, i, opts) : Hash128{};
+            std::optional<ExportEntry> entry;
+            if (opts.store)
+              if (std::optional<std::vector<uint8_t>> bytes = opts.store->get("export", key)) {
+                std::string why;
+                entry = decode_export_entry(*bytes, why);
+              }
+            if (entry) {
+              out.mesh.geobuffers = std::move(entry->geobuffers);
+              out.files = std::move(entry->files);
+              out.bounds = entry->bounds;
+            } else {
+              out.mesh.geobuffers = build_program(mesh, options.program);
+              PreviewBuilder preview(x.decl.name, images);
+              preview.add(out.preview);
+              out.bounds = bounds_of(preview);
+              out.files = preview_files(preview.document(), x.decl.name, opts);
+              if (opts.store)
+                opts.store->put("export", key,
+                                encode_export_entry({out.mesh.geobuffers, out.files, out.bounds}));
+            }
           } else {
             const Texture& tex = *std::get<std::shared_ptr<Texture>>(value_of(x.node));
             out.texture = {x.decl.name, &tex, graph.nodes[x.node].hash};

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "baker/cache/json_head.h"
+#include "packer/pack_records.h"
 
 #ifndef KILN_VERSION
 #define KILN_VERSION "0.0.0"
@@ -28,6 +29,20 @@ PreviewBounds bounds_from_json(const json& j) {
   return b;
 }
 
+void add_preview_options(Hasher& h, const BakeOptions& opts) {
+  h.add(uint64_t(opts.gltf_files) | uint64_t(opts.preview.draco) << 1 |
+        uint64_t(opts.preview.quantize) << 2);
+}
+
+// An export's declaration and the content hashes of what it reads.
+void add_export(Hasher& h, const Graph& graph, const ResolvedExport& x) {
+  const json decl{x.decl.name,   x.decl.mesh.empty(), x.decl.program, x.decl.materials,
+                  x.decl.vertex, x.decl.compression,  x.decl.sprites};
+  h.add(decl.dump());
+  h.add(graph.nodes[x.node].hash);
+  for (size_t m : x.materials) h.add(graph.nodes[m].hash);
+}
+
 }  // namespace
 
 Hash128 output_bundle_key(const Graph& graph, const std::string& project_name,
@@ -35,20 +50,77 @@ Hash128 output_bundle_key(const Graph& graph, const std::string& project_name,
   Hasher h;
   // The version: a new kiln may pack or preview the same values differently.
   h.add("kiln outputs 1 " KILN_VERSION);
-  h.add(uint64_t(project_name.size()));
   h.add(project_name);
-  h.add(uint64_t(opts.gltf_files) | uint64_t(opts.preview.draco) << 1 |
-        uint64_t(opts.preview.quantize) << 2);
-  for (const ResolvedExport& x : graph.exports) {
-    const json decl{x.decl.name,   x.decl.mesh.empty(), x.decl.program, x.decl.materials,
-                    x.decl.vertex, x.decl.compression,  x.decl.sprites};
-    const std::string text = decl.dump();
-    h.add(uint64_t(text.size()));
-    h.add(text);
-    h.add(graph.nodes[x.node].hash);
-    for (size_t m : x.materials) h.add(graph.nodes[m].hash);
-  }
+  add_preview_options(h, opts);
+  for (const ResolvedExport& x : graph.exports) add_export(h, graph, x);
   return h.finish();
+}
+
+Hash128 export_entry_key(const Graph& graph, size_t export_index, const BakeOptions& opts) {
+  const ResolvedExport& x = graph.exports.at(export_index);
+  Hasher h;
+  h.add("kiln export 1 " KILN_VERSION);
+  add_preview_options(h, opts);
+  add_export(h, graph, x);
+  // Previews name the op they show.
+  h.add(graph.nodes[x.node].id);
+  return h.finish();
+}
+
+std::vector<uint8_t> encode_export_entry(const ExportEntry& entry) {
+  std::vector<std::vector<uint8_t>> chunks;
+  for (const GeoBuffer& g : entry.geobuffers) chunks.push_back(encode_geobuffer(g));
+  json meta;
+  meta["geobuffers"] = json::array();
+  size_t rest = 0;
+  for (const std::vector<uint8_t>& c : chunks) {
+    meta["geobuffers"].push_back(c.size());
+    rest += c.size();
+  }
+  meta["files"] = json::array();
+  for (const GltfFile& f : entry.files) {
+    meta["files"].push_back({f.name, f.bytes.size()});
+    rest += f.bytes.size();
+  }
+  meta["bounds"] = bounds_to_json(entry.bounds);
+  std::vector<uint8_t> out = begin_json_headed(meta, rest);
+  for (const std::vector<uint8_t>& c : chunks) out.insert(out.end(), c.begin(), c.end());
+  for (const GltfFile& f : entry.files) out.insert(out.end(), f.bytes.begin(), f.bytes.end());
+  return out;
+}
+
+std::optional<ExportEntry> decode_export_entry(std::span<const uint8_t> bytes, std::string& why) {
+  std::optional<JsonHeaded> split = split_json_headed(bytes, why);
+  if (!split) return std::nullopt;
+  const json& meta = split->head;
+  const std::span<const uint8_t> blobs = split->rest;
+  ExportEntry e;
+  try {
+    uint64_t at = 0;
+    auto take = [&](uint64_t size) {
+      if (size > blobs.size() - at) throw std::runtime_error("a part runs past the end");
+      std::span<const uint8_t> part = blobs.subspan(at, size);
+      at += size;
+      return part;
+    };
+    for (const json& g : meta.at("geobuffers"))
+      e.geobuffers.push_back(decode_geobuffer(take(g.get<uint64_t>())));
+    for (const json& f : meta.at("files")) {
+      GltfFile file{f.at(0).get<std::string>(), {}};
+      if (file.name.empty() || file.name.find('/') != std::string::npos || file.name == "." ||
+          file.name == "..")
+        throw std::runtime_error("a file name is not a plain name");
+      std::span<const uint8_t> part = take(f.at(1).get<uint64_t>());
+      file.bytes.assign(part.begin(), part.end());
+      e.files.push_back(std::move(file));
+    }
+    if (at != blobs.size()) throw std::runtime_error("bytes after the last part");
+    e.bounds = bounds_from_json(meta.at("bounds"));
+  } catch (const std::exception& x) {
+    why = x.what();
+    return std::nullopt;
+  }
+  return e;
 }
 
 std::vector<uint8_t> encode_output_bundle(const OutputBundle& b) {

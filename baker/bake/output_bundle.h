@@ -1,6 +1,8 @@
-// Everything a bake writes, kept in the cache as one entry (kind "output")
-// so that a bake whose exports are all unchanged writes it back without
-// evaluating or packing anything.
+// What a bake writes, kept in the cache: everything as one entry (kind
+// "output") so that a bake whose exports are all unchanged writes it back
+// without evaluating or packing anything, and each mesh export's GeoBuffers
+// and previews (kind "export") so that a bake after a change builds only the
+// exports it touched.
 #pragma once
 
 #include <cstdint>
@@ -10,6 +12,8 @@
 #include <vector>
 
 #include "baker/bake/bake.h"
+#include "formats/gltf/gltf_writer.h"
+#include "packer/geobuffer.h"
 
 namespace kiln {
 
@@ -45,5 +49,23 @@ Hash128 output_bundle_key(const Graph& graph, const std::string& project_name,
 // Bytes of a bundle, and back; nullopt with `why` for bytes that are not one.
 std::vector<uint8_t> encode_output_bundle(const OutputBundle& bundle);
 std::optional<OutputBundle> decode_output_bundle(std::span<const uint8_t> bytes, std::string& why);
+
+// One mesh export's GeoBuffers, preview files and bounds.
+struct ExportEntry {
+  std::vector<GeoBuffer> geobuffers;
+  std::vector<GltfFile>
+      files;  // the .glb (and .gltf files), named relative to the output directory
+  PreviewBounds bounds;
+};
+
+// The cache key of mesh export `export_index`: kiln's version, the preview
+// options, the export's declaration, its mesh op's id and content hash and
+// its materials' content hashes. Equal keys give equal entries.
+Hash128 export_entry_key(const Graph& graph, size_t export_index, const BakeOptions& opts);
+
+// Bytes of an entry (GeoBuffers as pack chunks), and back; nullopt with `why`
+// for bytes that are not one.
+std::vector<uint8_t> encode_export_entry(const ExportEntry& entry);
+std::optional<ExportEntry> decode_export_entry(std::span<const uint8_t> bytes, std::string& why);
 
 }  // namespace kiln

@@ -126,8 +126,9 @@ TEST_F(Incremental, AChangedLeafParameterRerunsOnlyThatOpAndItsDownstream) {
   EXPECT_GT(b.report["projects"][0]["pack"]["chunks_cached"].get<int>(), 0);
   EXPECT_GT(b.report["projects"][0]["pack"]["chunks_encoded"].get<int>(), 0);
   EXPECT_FALSE(fs::is_empty(cache / "v1" / "chunk"));
-  // So were the PNGs of textures that did not change.
+  // So were the PNGs of textures, and the GeoBuffers and previews of mesh exports.
   EXPECT_FALSE(fs::is_empty(cache / "v1" / "png"));
+  EXPECT_FALSE(fs::is_empty(cache / "v1" / "export"));
   // The same files as a bake from scratch.
   const fs::path fresh = dir.path() / "fresh" / "files";
   ASSERT_EQ(bake(project, fresh, {"--no-cache"}).run.code, 0);

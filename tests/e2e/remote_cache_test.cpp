@@ -196,8 +196,14 @@ TEST_F(RemoteCacheNginx, ASecondMachineDownloadsEveryResultAndWritesTheSameBytes
   EXPECT_FALSE(c.report["ops"].empty());
   EXPECT_TRUE(ops_run(c).empty()) << c.report.dump(1);
   EXPECT_EQ(slurp(c.out / "materials.kpack"), slurp(a.out / "materials.kpack"));
-  EXPECT_EQ(tree(nginx.root() / "kiln/ci").size(), uploaded.size() + 2)
-      << "only the new outputs entry and its blob were uploaded";
+  // The previews differ: the outputs entry and each mesh export's GeoBuffers
+  // and previews are new (an /ac/ entry and a blob each), nothing else.
+  const auto c_kinds = kiln::LocalCache(tmp.path() / "c/cache").stats().kinds;
+  ASSERT_TRUE(c_kinds.count("export"));
+  const size_t new_exports = c_kinds.at("export").entries;
+  EXPECT_GT(new_exports, 0u);
+  EXPECT_EQ(tree(nginx.root() / "kiln/ci").size(), uploaded.size() + 2 + 2 * new_exports)
+      << "only the new outputs and export entries and their blobs were uploaded";
 }
 
 TEST_F(RemoteCacheNginx, ShardsOnTwoMachinesFillItForALastBakeOnAThird) {

@@ -5,6 +5,9 @@
 
 #include "baker/bake/output_bundle.h"
 #include "baker/cache/result_store.h"
+#include "baker/mesh/primitives.h"
+#include "packer/pack_records.h"
+#include "packer/program_static.h"
 
 namespace {
 
@@ -74,6 +77,45 @@ TEST(OutputBundle, KeyChangesWithPreviewOptions) {
   EXPECT_NE(kiln::output_bundle_key(g, "p", a), kiln::output_bundle_key(g, "p", b));
   EXPECT_NE(kiln::output_bundle_key(g, "p", a), kiln::output_bundle_key(g, "q", a));
   EXPECT_EQ(kiln::output_bundle_key(g, "p", a), kiln::output_bundle_key(g, "p", a));
+}
+
+kiln::ExportEntry sample_export() {
+  kiln::ProgramOptions o;
+  o.attributes = {"position", "normal", "uv0"};
+  kiln::ExportEntry e;
+  e.geobuffers = kiln::build_static(kiln::make_sphere(1.0f, 8, 4), o);
+  e.files = {{"ball.glb", {1, 2, 3}}, {"ball.gltf", {'{', '}'}}};
+  e.bounds = {true, glm::vec3(-1.0f), glm::vec3(1.0f)};
+  return e;
+}
+
+TEST(ExportEntry, RoundTripsGeoBuffersFilesAndBounds) {
+  const kiln::ExportEntry e = sample_export();
+  std::string why;
+  std::optional<kiln::ExportEntry> back =
+      kiln::decode_export_entry(kiln::encode_export_entry(e), why);
+  ASSERT_TRUE(back) << why;
+  ASSERT_EQ(back->geobuffers.size(), e.geobuffers.size());
+  // GeoBuffers come back as the same pack chunk bytes.
+  for (size_t i = 0; i < e.geobuffers.size(); ++i)
+    EXPECT_EQ(kiln::encode_geobuffer(back->geobuffers[i]), kiln::encode_geobuffer(e.geobuffers[i]));
+  ASSERT_EQ(back->files.size(), 2u);
+  EXPECT_EQ(back->files[1].name, "ball.gltf");
+  EXPECT_EQ(back->files[0].bytes, e.files[0].bytes);
+  EXPECT_TRUE(back->bounds.valid);
+  EXPECT_EQ(back->bounds.max, glm::vec3(1.0f));
+}
+
+TEST(ExportEntry, RejectsTruncatedBytesAndNamesOutsideTheOutputDirectory) {
+  const std::vector<uint8_t> bytes = kiln::encode_export_entry(sample_export());
+  std::string why;
+  for (size_t n : {size_t(0), size_t(7), size_t(40), bytes.size() / 2, bytes.size() - 1})
+    EXPECT_FALSE(kiln::decode_export_entry(std::span(bytes).first(n), why)) << n;
+  for (const char* name : {"../evil", "sub/file", ""}) {
+    kiln::ExportEntry e = sample_export();
+    e.files[0].name = name;
+    EXPECT_FALSE(kiln::decode_export_entry(kiln::encode_export_entry(e), why)) << name;
+  }
 }
 
 TEST(StoredResults, EntriesRoundTripValueAndLogAndRejectDamage) {
