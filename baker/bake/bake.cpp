@@ -33,6 +33,11 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Temporaries of outputs older than this were left by a bake that was killed
+// (a live one renames or removes its own within moments); bakes writing the
+// same outputs remove them.
+constexpr std::chrono::hours kStaleOutputTemporaryAge{1};
+
 constexpr size_t kPackFile = SIZE_MAX;
 constexpr size_t kSceneFile = SIZE_MAX - 1;
 
@@ -125,6 +130,8 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
   auto t0 = std::chrono::steady_clock::now();
   BakeReport report;
   report.file = path;
+  // Checked between the phases; the report then says why nothing was written.
+  auto stop_requested = [&] { return report.cancelled = opts.cancel && opts.cancel->load(); };
   Project project = load_project(path, diags);
   report.project = project.name;
   if (diags.has_errors()) return report;
@@ -176,6 +183,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     EvalOptions eo;
     eo.threads = opts.threads;
     eo.cache = opts.cache;
+    eo.cancel = opts.cancel;
     if (opts.on_progress) {
       eo.on_op_start = [&](size_t n, size_t done, size_t total) {
         BakeProgress p;
@@ -192,6 +200,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
       };
     }
     EvalResult result = evaluate(graph, roots, eo);
+    if (stop_requested()) return report;  // result.cancelled follows the same flag
     // The op's pointer, or its parameter's when the report is about one.
     auto pointer_of_op = [&](const GraphNode& n, const std::string& param) {
       return param.empty() ? n.pointer : json_pointer_append(n.pointer + "/params", param);
@@ -317,6 +326,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
       }
     }
 
+    if (stop_requested()) return report;
     // The scene and the pack are independent; each is built by one task.
     PreviewBuilder scene(project.name, images);
     std::vector<GltfFile> scene_files;
@@ -379,6 +389,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
 
     for (size_t i = 0; i < graph.exports.size(); ++i) export_bounds[i] = outputs[i].bounds;
     scene_bounds = bounds_of(scene);
+    if (stop_requested()) return report;
     if (opts.store) {
       OutputBundle bundle;
       for (const OutputFile& f : files)
@@ -421,18 +432,35 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     report.exports[i].bounds = export_bounds[i];
   }
   report.scene_bounds = scene_bounds;
-  for (const OutputFile& f : files) {
-    bool written = false;
+  // Every changed file is written to a temporary first, and the renames,
+  // which are quick, come only when all are: a stop requested until then
+  // leaves every output as it was (the destructor removes the temporaries).
+  StagedFiles staged;
+  std::vector<char> written(files.size());
+  for (size_t i = 0; i < files.size(); ++i) {
     try {
       // An output that already holds these bytes keeps its modification
       // time, so tools downstream of a bake see nothing changed.
-      written = write_file_if_changed(f.path, f.bytes);
+      written[i] = staged.stage_if_changed(files[i].path, files[i].bytes);
     } catch (const std::exception& e) {
-      diags.file_error(f.path.string(), e.what());
+      diags.file_error(files[i].path.string(), e.what());
       return report;
     }
+  }
+  if (stop_requested()) return report;
+  try {
+    staged.commit();
+  } catch (const std::exception& e) {
+    diags.file_error(opts.out_dir.string(), e.what());
+    return report;
+  }
+  std::vector<fs::path> paths;
+  for (const OutputFile& f : files) paths.push_back(f.path);
+  remove_stale_temporaries(paths, kStaleOutputTemporaryAge);
+  for (size_t i = 0; i < files.size(); ++i) {
+    const OutputFile& f = files[i];
     if (opts.claimed_paths) opts.claimed_paths->insert(fs::absolute(f.path).lexically_normal());
-    FileReport fr{f.path, f.bytes.size(), written};
+    FileReport fr{f.path, f.bytes.size(), written[i] != 0};
     if (f.export_index == kPackFile)
       report.pack = fr;
     else if (f.export_index == kSceneFile)
@@ -496,6 +524,7 @@ nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_
     json pj{{"name", r.project}, {"file", r.file.string()},    {"ok", r.ok},
             {"ms", r.ms},        {"peak_bytes", r.peak_bytes}, {"ops", ops},
             {"exports", exports}};
+    pj["interrupted"] = r.cancelled;
     if (r.ok) pj["pack"] = file_json(r.pack);
     if (r.ok && !r.scene.empty()) {
       json files = json::array();

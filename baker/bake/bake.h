@@ -92,6 +92,9 @@ struct BakeReport {
   std::string project;  // project name
   std::filesystem::path file;
   bool ok = false;
+  // BakeOptions::cancel stopped the bake: nothing was written or stored, and
+  // no diagnostic was added for it.
+  bool cancelled = false;
   std::vector<OpReport> ops;  // ops that ran, in dependency order
   std::vector<ExportReport> exports;
   FileReport pack;
@@ -115,7 +118,9 @@ bool check_project(const std::filesystem::path& project, Diagnostics& diags,
 // mesh export, `<name>.scene.glb` with every mesh export when there is one,
 // and one `<export>.png` per texture export (with opts.gltf_files also
 // `.gltf`, `.bin` and PNG files per preview). Nothing is written unless the
-// whole bake succeeds, and two outputs of one name are an error.
+// whole bake succeeds, and two outputs of one name are an error. Changed
+// files are all written to temporaries first and then renamed into place, so
+// a bake cancelled before the renames leaves every output as it was.
 BakeReport bake_project(const std::filesystem::path& project, const BakeOptions& opts,
                         Diagnostics& diags);
 

@@ -1,4 +1,5 @@
 // The `kiln` command: bake, check, ops, schema, inspect, view, cache, explain.
+#include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -16,6 +17,7 @@
 #include "baker/cli/explain.h"
 #include "baker/cli/inspect.h"
 #include "baker/cli/progress.h"
+#include "baker/cli/stop_signals.h"
 #include "baker/cli/view.h"
 #include "baker/graph/project_schema.h"
 #include "baker/ops/registry.h"
@@ -66,8 +68,15 @@ struct BakeArgs {
   bool no_cache = false;
 };
 
+const char* signal_name(int sig) {
+  return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal";
+}
+
 int run_bake(const BakeArgs& a) {
   auto t0 = std::chrono::steady_clock::now();
+  // A SIGINT or SIGTERM stops the bake at its next safe point with the
+  // outputs as they were; a second one ends kiln at once.
+  StopSignals stop;
   Verbosity v = a.quiet ? Verbosity::Quiet : a.verbose ? Verbosity::Verbose : Verbosity::Normal;
   ProgressPrinter progress(v, isatty(STDERR_FILENO) != 0);
   std::set<std::filesystem::path> claimed;
@@ -85,6 +94,7 @@ int run_bake(const BakeArgs& a) {
     results = std::make_unique<StoredResults>(*cache, false, warn);
   }
   for (const std::string& p : a.projects) {
+    if (stop.requested()) break;
     BakeOptions o;
     o.out_dir = a.out_dir;
     o.threads = a.threads;
@@ -95,6 +105,7 @@ int run_bake(const BakeArgs& a) {
     o.cache = results.get();
     o.store = cache.get();
     o.on_progress = [&](const BakeProgress& e) { progress.on_event(e); };
+    o.cancel = &stop.requested();
     if (v == Verbosity::Verbose) fmt::print(stderr, "kiln: baking {}\n", p);
     Diagnostics d;
     BakeReport r = bake_project(p, o, d);
@@ -104,7 +115,9 @@ int run_bake(const BakeArgs& a) {
     size_t files = r.ok ? 1 : 0;
     for (const ExportReport& e : r.exports) files += e.files.size();
     if (r.ok) files += r.scene.size();
-    if (r.ok) {
+    if (r.cancelled) {
+      // Said once for the run, below.
+    } else if (r.ok) {
       size_t cached = 0, written = 0;
       for (const OpReport& op : r.ops) cached += op.cached;
       for (const ExportReport& e : r.exports)
@@ -125,6 +138,18 @@ int run_bake(const BakeArgs& a) {
     }
     reports.push_back(std::move(r));
   }
+  if (stop.requested()) {
+    const bool all_baked = reports.size() == a.projects.size() && !reports.back().cancelled;
+    fmt::print(stderr, "kiln: interrupted by {}; {}\n", signal_name(stop.signal()),
+               all_baked ? "every project was baked" : "outputs left as they were");
+    // The report lists the projects never started as interrupted too.
+    for (size_t i = reports.size(); i < a.projects.size(); ++i) {
+      BakeReport r;
+      r.file = a.projects[i];
+      r.cancelled = true;
+      reports.push_back(std::move(r));
+    }
+  }
   if (!a.report.empty()) {
     double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -135,6 +160,7 @@ int run_bake(const BakeArgs& a) {
       return kExitFailed;
     }
   }
+  if (stop.requested()) return stop.exit_code();
   return ok ? kExitOk : kExitFailed;
 }
 

@@ -9,6 +9,7 @@
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 
+#include "baker/graph/cancel.h"
 #include "baker/graph/derived_cache.h"
 #include "baker/ops/op_context.h"
 
@@ -35,6 +36,7 @@ class Run {
 
   EvalResult go() {
     plan();
+    if (cancelled()) return finish();
     int threads = opts_.threads > 0 ? opts_.threads : tbb::this_task_arena::max_concurrency();
     tbb::task_arena arena(threads);
     arena.execute([&] {
@@ -80,6 +82,7 @@ class Run {
     // needs the node, before the node itself. A node found in the cache needs
     // nothing.
     for (size_t n = n_nodes; n-- > 0;) {
+      if (cancelled()) return;
       if (!needed_[n]) continue;
       if (opts_.cache) {
         auto t0 = std::chrono::steady_clock::now();
@@ -154,8 +157,10 @@ class Run {
     std::vector<Value> values_;
   };
 
+  bool cancelled() const { return opts_.cancel && opts_.cancel->load(); }
+
   void run_node(size_t n) {
-    if (failed_) return;
+    if (failed_ || cancelled()) return;
     const GraphNode& node = g_.nodes[n];
     if (opts_.on_op_start) {
       std::lock_guard lock(report_mutex_);
@@ -177,30 +182,39 @@ class Run {
       for (size_t p : node.inputs) freed_bytes += acquire(p, in);
 
       auto t0 = std::chrono::steady_clock::now();
-      bool ok = false;
+      std::optional<EvalError> error;
       try {
+        // Long cores check it in their loops (baker/graph/cancel.h).
+        ScopedCancelFlag current_cancel(opts_.cancel);
         Inputs inputs(g_, slots_, n, std::move(in));
         OpContext ctx(node.params, inputs, node.dir, node.id);
         out = node.spec->run(ctx);
         bool present = std::visit([](const auto& p) { return p != nullptr; }, out);
-        if (!present || value_type(out) != node.spec->output) {
-          fail(n, "", "the op produced no result of its declared type (internal error)");
-        } else {
-          ok = true;
+        if (!present || value_type(out) != node.spec->output)
+          error =
+              EvalError{n, "", "the op produced no result of its declared type (internal error)"};
+        else
           log = ctx.take_log();
-        }
+      } catch (const OpCancelled&) {
+        // The flag is set: the check below drops the op.
       } catch (const OpError& e) {
-        fail(n, e.param(), e.what());
+        error = EvalError{n, e.param(), e.what()};
       } catch (const std::bad_alloc&) {
-        fail(n, "", "out of memory");
+        error = EvalError{n, "", "out of memory"};
       } catch (const std::exception& e) {
-        fail(n, "", e.what());
+        error = EvalError{n, "", e.what()};
       }
       ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       // Before the consumers are started, so that they see the memory gone.
       for (size_t p : node.inputs)
         if (--slots_[p].running_consumers == 0 && !slots_[p].root) slots_[p].derived.clear();
-      if (!ok) return;
+      // An op that ends once the flag is set may have been stopped by it:
+      // neither what it made nor its error can be trusted.
+      if (cancelled()) return;
+      if (error) {
+        fail(std::move(*error));
+        return;
+      }
       // Stored before any consumer can take the value and change it in place.
       if (opts_.cache) opts_.cache->store(node.hash, CachedResult{out, log});
     }
@@ -227,10 +241,10 @@ class Run {
       if (--pending_[c] == 0) tasks_.run([this, c] { run_node(c); });
   }
 
-  void fail(size_t n, std::string param, std::string message) {
+  void fail(EvalError error) {
     failed_ = true;
     std::lock_guard lock(report_mutex_);
-    errors_.push_back({n, std::move(param), std::move(message)});
+    errors_.push_back(std::move(error));
   }
 
   EvalResult finish() {
@@ -241,7 +255,8 @@ class Run {
     std::sort(errors_.begin(), errors_.end(), [](auto& a, auto& b) { return a.node < b.node; });
     r.stats = std::move(stats_);
     r.errors = std::move(errors_);
-    if (r.errors.empty())
+    r.cancelled = cancelled();
+    if (r.errors.empty() && !r.cancelled)
       for (size_t root : roots_) r.roots.push_back(slots_[root].value);
     return r;
   }

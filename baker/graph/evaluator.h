@@ -4,6 +4,7 @@
 // the only one left.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <functional>
 #include <optional>
@@ -53,6 +54,10 @@ struct EvalOptions {
   // Results are loaded from here when present (their inputs are then not
   // evaluated for their sake) and stored after each op runs. Null: none.
   ResultCache* cache = nullptr;
+  // Once this reads true, no op starts, running ops whose cores check it
+  // (baker/graph/cancel.h) stop early, and results of ops that end from then
+  // on are discarded: neither stored nor used. Null: never.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct EvalError {
@@ -67,11 +72,15 @@ struct EvalResult {
   std::vector<EvalError> errors;  // in node order
   size_t peak_bytes = 0;          // most result memory live at once
   size_t ops_needed = 0;
+  // The cancel flag stopped the evaluation: roots is empty, and errors holds
+  // only failures of ops that ended before it was seen.
+  bool cancelled = false;
 };
 
 // Evaluates the nodes `roots` need and returns the roots' values in order.
 // A root listed twice gets the same value twice. Errors stop scheduling new
-// ops; ops already running finish. Data derived from a result
+// ops; ops already running finish. Cancellation (EvalOptions::cancel) also
+// stops the ones that check it and discards what they all make. Data derived from a result
 // (OpContext::derived) is dropped once the result's consumers have all run,
 // before the ops they start begin; a root's lives until the evaluation ends.
 EvalResult evaluate(const Graph& graph, const std::vector<size_t>& roots, const EvalOptions& opts);

@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
 
+#include "baker/graph/cancel.h"
 #include "baker/mesh/normals.h"
 #include "baker/mesh/ray_scene.h"
 
@@ -81,9 +82,13 @@ std::vector<float> vertex_ambient_occlusion(const Mesh& mesh,
   const uint32_t n = uint32_t(o.rays);
   std::vector<float> ao(mesh.vertex_count(), 1.0f);
   const size_t grain = std::max<size_t>(1, 16384 / n);
+  // Many rays per vertex of a dense mesh take long: a cancelled run stops
+  // within a range.
+  const CancelCheck check_cancel;
   tbb::parallel_for(
       tbb::blocked_range<size_t>(0, mesh.vertex_count(), grain),
       [&](const tbb::blocked_range<size_t>& range) {
+        check_cancel();
         std::vector<RTCRay> rays(o.ray_streams ? n : 0);
         for (size_t v = range.begin(); v != range.end(); ++v) {
           const glm::vec3 nv = normals[v];

@@ -10,6 +10,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
 
+#include "baker/graph/cancel.h"
 #include "baker/mesh/ambient_occlusion.h"
 #include "baker/mesh/normals.h"
 #include "baker/mesh/tangents.h"
@@ -396,6 +397,8 @@ Texture bake_map(const Mesh& low, const Mesh* cage, const std::vector<const Mesh
 
   const size_t tiles = s.bins.size();
   std::vector<uint64_t> tile_rays(tiles, 0);
+  // A bake can take minutes: a cancelled one stops within a tile.
+  const CancelCheck check_cancel;
   tbb::parallel_for(
       tbb::blocked_range<size_t>(0, tiles, 1),
       [&](const tbb::blocked_range<size_t>& range) {
@@ -403,6 +406,7 @@ Texture bake_map(const Mesh& low, const Mesh* cage, const std::vector<const Mesh
         scratch.occlusion.resize(size_t(o.rays));
         scratch.hits.resize(size_t(o.rays));
         for (size_t t = range.begin(); t != range.end(); ++t) {
+          check_cancel();
           const std::vector<uint32_t>& bin = s.bins[t];
           if (bin.empty()) continue;
           scratch.rays = 0;
@@ -458,6 +462,7 @@ Texture bake_map(const Mesh& low, const Mesh* cage, const std::vector<const Mesh
 
   std::vector<uint8_t>& filled = state;  // any non-zero state is filled from here on
   for (int pass = 0; pass < o.dilation; ++pass) {
+    check_cancel();
     const size_t n = dilate_once(w, h, vectors, filled, values);
     if (n == 0) break;
     st.dilated_texels += n;

@@ -23,6 +23,7 @@
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 
+#include "baker/graph/cancel.h"
 #include "baker/graph/derived_cache.h"
 #include "baker/graph/evaluator.h"
 #include "baker/graph/graph.h"
@@ -61,6 +62,9 @@ struct Tracker {
   std::atomic<int> arrived{0};                // test.derived ops that asked for "wait"
   int arrived_seen_by_make = 0;               // `arrived` when make stopped waiting
   std::map<std::string, int> destroyed_seen;  // `destroyed` when each test.observe ran
+  // test.cancel and test.spin:
+  std::atomic<bool> cancel{false};  // the evaluation's cancel flag
+  std::atomic<int> iterations{0};   // loop iterations test.spin ran
 
   void reset() {
     std::lock_guard lock(mutex);
@@ -76,6 +80,8 @@ struct Tracker {
     arrived = 0;
     arrived_seen_by_make = 0;
     destroyed_seen.clear();
+    cancel = false;
+    iterations = 0;
   }
 };
 
@@ -323,6 +329,52 @@ OpSpec observe_spec() {
   return s;
 }
 
+// Sets the cancel flag, then returns a 1x1 texture as if nothing happened.
+Value run_cancel(OpContext& ctx) {
+  tracker().cancel = true;
+  auto tex = std::make_shared<Texture>(1, 1);
+  record_result(ctx.op_id(), tex);
+  return tex;
+}
+
+OpSpec cancel_spec() {
+  OpSpec s;
+  s.name = "test.cancel";
+  s.doc = "Sets the cancel flag.";
+  s.inputs = {{"in", ValueType::texture, true, true}};
+  s.output = ValueType::texture;
+  s.run = run_cancel;
+  return s;
+}
+
+// A parallel loop of `iterations` steps of 5 ms each that checks for
+// cancellation, as long cores do; the first step sets the cancel flag.
+// Returns a 1x1 texture holding how many steps ran.
+Value run_spin(OpContext& ctx) {
+  const int n = ctx.param_int("iterations");
+  const CancelCheck check_cancel;
+  tbb::parallel_for(0, n, [&](int i) {
+    check_cancel();
+    if (i == 0) tracker().cancel = true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ++tracker().iterations;
+  });
+  auto tex = std::make_shared<Texture>(1, 1);
+  for (uint16_t& v : tex->rgba) v = uint16_t(tracker().iterations.load());
+  record_result(ctx.op_id(), tex);
+  return tex;
+}
+
+OpSpec spin_spec() {
+  OpSpec s;
+  s.name = "test.spin";
+  s.doc = "A long parallel loop that sets the cancel flag as it starts.";
+  s.output = ValueType::texture;
+  s.params = {ParamSpec::Integer("iterations", 1, 1, 100000, "Steps of 5 ms.")};
+  s.run = run_spin;
+  return s;
+}
+
 const OpRegistration source_reg{source_spec()};
 const OpRegistration add_reg{add_spec()};
 const OpRegistration named_reg{named_spec()};
@@ -332,6 +384,8 @@ const OpRegistration slow_reg{slow_spec()};
 const OpRegistration log_reg{log_spec()};
 const OpRegistration derived_reg{derived_spec()};
 const OpRegistration observe_reg{observe_spec()};
+const OpRegistration cancel_reg{cancel_spec()};
+const OpRegistration spin_reg{spin_spec()};
 
 // ---------------------------------------------------------------------------
 // Helpers.
@@ -1099,6 +1153,81 @@ TEST_F(Evaluator, CachedResultsKeepTheirLogAndAWrongTypeIsAMiss) {
   ASSERT_TRUE(again.errors.empty()) << describe(again);
   EXPECT_EQ(ran_ids(), (std::set<std::string>{"l"}));
   EXPECT_EQ(value_type(cache.entries[b->hash("l")].value), ValueType::texture);
+}
+
+// ---------------------------------------------------------------------------
+// Cancellation.
+
+TEST_F(Evaluator, CancelFlagSetByAnOpStartsNoLaterOpAndItsResultIsNeitherStoredNorUsed) {
+  auto b = build(R"([
+    {"id": "s", "op": "test.source", "params": {"value": 1}},
+    {"id": "c", "op": "test.cancel", "in": ["s"]},
+    {"id": "d", "op": "test.add", "in": ["c"]},
+    {"id": "e", "op": "test.add", "in": ["d", "s"]}
+  ])");
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    tracker().reset();
+    MemoryCache cache;
+    std::vector<size_t> started;
+    EvalOptions opts;
+    opts.threads = threads;
+    opts.cache = &cache;
+    opts.cancel = &tracker().cancel;
+    opts.on_op_start = [&](size_t node, size_t, size_t) { started.push_back(node); };
+    EvalResult r = evaluate(b->graph, {b->node("e")}, opts);
+    EXPECT_TRUE(r.cancelled);
+    EXPECT_TRUE(r.errors.empty()) << describe(r);
+    EXPECT_TRUE(r.roots.empty());
+    EXPECT_EQ(ran_ids(), (std::set<std::string>{"s", "c"}));
+    EXPECT_EQ(started, b->nodes({"s", "c"}));
+    // Only the op that ended before the flag was set counts and is stored.
+    ASSERT_EQ(r.stats.size(), 1u);
+    EXPECT_EQ(r.stats[0].node, b->node("s"));
+    EXPECT_EQ(cache.stores, 1);
+    EXPECT_EQ(cache.entries.count(b->hash("s")), 1u);
+  }
+}
+
+TEST_F(Evaluator, CancelStopsAnOpThatChecksItInItsParallelLoopAndDiscardsIt) {
+  // 2000 steps of 5 ms: 5 s on two threads unless the loop stops.
+  auto b = build(R"([
+    {"id": "spin", "op": "test.spin", "params": {"iterations": 2000}},
+    {"id": "after", "op": "test.add", "in": ["spin"]}
+  ])");
+  MemoryCache cache;
+  EvalOptions opts;
+  opts.threads = 2;
+  opts.cache = &cache;
+  opts.cancel = &tracker().cancel;
+  EvalResult r = evaluate(b->graph, {b->node("after")}, opts);
+  EXPECT_TRUE(r.cancelled);
+  EXPECT_TRUE(r.errors.empty()) << describe(r);
+  EXPECT_TRUE(r.roots.empty());
+  EXPECT_GT(tracker().iterations.load(), 0);
+  EXPECT_LT(tracker().iterations.load(), 1000);
+  // The op was unwound out of its loop: it never returned a result.
+  EXPECT_TRUE(ran_ids().empty());
+  EXPECT_TRUE(r.stats.empty());
+  EXPECT_EQ(cache.stores, 0);
+}
+
+TEST_F(Evaluator, CancelFlagSetBeforehandRunsAndLoadsNothing) {
+  auto b = build(R"([
+    {"id": "a", "op": "test.source", "params": {"value": 1}},
+    {"id": "b", "op": "test.add", "in": ["a"]}
+  ])");
+  MemoryCache cache;
+  tracker().cancel = true;
+  EvalOptions opts;
+  opts.cache = &cache;
+  opts.cancel = &tracker().cancel;
+  EvalResult r = evaluate(b->graph, {b->node("b")}, opts);
+  EXPECT_TRUE(r.cancelled);
+  EXPECT_TRUE(r.roots.empty());
+  EXPECT_TRUE(ran_ids().empty());
+  EXPECT_EQ(cache.loads, 0);
+  EXPECT_EQ(cache.stores, 0);
 }
 
 TEST_F(Evaluator, ReportsResultAndLiveMemory) {
