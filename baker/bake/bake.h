@@ -53,7 +53,8 @@ struct BakeOptions {
   LocalCache* store = nullptr;
   // Once this reads true (a SIGINT, say), the bake stops at its next safe
   // point: no new op starts, nothing is stored or written, and the previous
-  // outputs stay as they were. Null: never.
+  // outputs stay as they were; the report says `cancelled`. A flag set once
+  // the renames of the outputs have begun lets them finish. Null: never.
   const std::atomic<bool>* cancel = nullptr;
 };
 

@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
 
+#include "baker/graph/cancel.h"
 #include "baker/texture/random.h"
 
 namespace kiln {
@@ -135,8 +136,11 @@ Texture cells_texture(const CellsParams& p) {
   const double step = grid.cell_step();
   const uint32_t salt = mix32(p.seed ^ 0x68e31da4U);
   const glm::dvec4 a(p.color_a), b(p.color_b);
+  // A large texture of many cells takes long: a cancelled bake stops within a row.
+  const CancelCheck check_cancel;
   auto rows = [&](const tbb::blocked_range<int>& r) {
     for (int y = r.begin(); y < r.end(); ++y) {
+      check_cancel();
       const double v = (double(y) + 0.5) / double(p.height);
       const int cy = grid.cell_y(v);
       for (int x = 0; x < p.width; ++x) {

@@ -9,6 +9,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
 
+#include "baker/graph/cancel.h"
+
 namespace kiln {
 namespace {
 
@@ -163,9 +165,12 @@ Texture perlin_texture(const PerlinParams& p) {
   Texture tex(p.width, p.height);
   const glm::dvec4 a(p.color_a), b(p.color_b);
   const FbmRow prototype(p.frequency, p.octaves, p.persistence, p.seed);
+  // Many octaves of a large texture take long: a cancelled bake stops within a row.
+  const CancelCheck check_cancel;
   auto rows = [&](const tbb::blocked_range<int>& r) {
     FbmRow fbm = prototype;
     for (int y = r.begin(); y < r.end(); ++y) {
+      check_cancel();
       fbm.set_v((double(y) + 0.5) / double(p.height));
       for (int x = 0; x < p.width; ++x) {
         const double n = fbm.at((double(x) + 0.5) / double(p.width));

@@ -162,24 +162,22 @@ bool wait_for_text(const fs::path& file, const std::string& text, pid_t pid,
 
 class Interrupt : public ::testing::Test {
  protected:
-  // The heavy project baked once, uninterrupted and with a cache of its
-  // own: what any complete bake of it must write.
-  static void SetUpTestSuite() {
-    reference_dir_ = new TempDir;
-    const fs::path project = reference_dir_->write("stop.kiln.json", heavy());
-    const kiln::test::RunResult r =
-        kiln({"bake", project.string(), "-q", "-o", (reference_dir_->path() / "out").string(),
-              "--cache-dir", (reference_dir_->path() / "cache").string()});
-    ASSERT_EQ(r.code, 0) << r.err;
-    reference_ = new std::map<std::string, FileState>(state_of(reference_dir_->path() / "out"));
-  }
-  static void TearDownTestSuite() {
-    delete reference_;
-    delete reference_dir_;
+  // What an uninterrupted bake of the heavy project writes: baked once per
+  // process, with a cache of its own, by the first test that asks.
+  static const std::map<std::string, FileState>& reference() {
+    static TempDir dir;
+    static const std::map<std::string, FileState> files = [] {
+      const fs::path project = dir.write("stop.kiln.json", heavy());
+      const kiln::test::RunResult r =
+          kiln({"bake", project.string(), "-q", "-o", (dir.path() / "out").string(), "--cache-dir",
+                (dir.path() / "cache").string()});
+      EXPECT_EQ(r.code, 0) << r.err;
+      return state_of(dir.path() / "out");
+    }();
+    return files;
   }
 
   void SetUp() override {
-    ASSERT_NE(reference_, nullptr);
     light_project_ = dir_.write("light/stop.kiln.json", light());
     heavy_project_ = dir_.write("heavy/stop.kiln.json", heavy());
     // The previous outputs: a complete bake of the light variant, whose
@@ -191,11 +189,6 @@ class Interrupt : public ::testing::Test {
     for (const auto& e : fs::directory_iterator(out()))
       fs::last_write_time(e.path(), fs::file_time_type::clock::now() - std::chrono::hours(1));
     previous_ = state_of(out());
-    ASSERT_EQ(previous_.size(), reference_->size());
-    for (const auto& [name, file] : previous_) {
-      ASSERT_EQ(reference_->count(name), 1u) << name;
-      ASSERT_NE(reference_->at(name).bytes, file.bytes) << name;
-    }
   }
 
   fs::path out() const { return dir_.path() / "out"; }
@@ -238,14 +231,16 @@ class Interrupt : public ::testing::Test {
   TempDir dir_;
   fs::path light_project_, heavy_project_;
   std::map<std::string, FileState> previous_;
-  static TempDir* reference_dir_;
-  static std::map<std::string, FileState>* reference_;
 };
 
-TempDir* Interrupt::reference_dir_ = nullptr;
-std::map<std::string, FileState>* Interrupt::reference_ = nullptr;
-
 TEST_F(Interrupt, SigintStopsTheBakeAndTheNextBakeWritesWhatAnUninterruptedOneWrites) {
+  const std::map<std::string, FileState>& reference = Interrupt::reference();
+  // Files of the same names as the previous ones, and other bytes.
+  ASSERT_EQ(reference.size(), previous_.size());
+  for (const auto& [name, file] : previous_) {
+    ASSERT_EQ(reference.count(name), 1u) << name;
+    ASSERT_NE(reference.at(name).bytes, file.bytes) << name;
+  }
   const fs::path report = dir_.path() / "report.json";
   auto [status, err] = interrupt_heavy_bake(SIGINT, {"--report", report.string()});
   ASSERT_TRUE(status.has_value()) << "the bake did not end: " << err;
@@ -273,10 +268,10 @@ TEST_F(Interrupt, SigintStopsTheBakeAndTheNextBakeWritesWhatAnUninterruptedOneWr
                                             out().string(), "--cache-dir", cache().string()});
   ASSERT_EQ(again.code, 0) << again.err;
   const std::map<std::string, FileState> now = state_of(out());
-  EXPECT_EQ(now.size(), reference_->size());
+  EXPECT_EQ(now.size(), reference.size());
   for (const auto& [name, file] : now) {
-    ASSERT_EQ(reference_->count(name), 1u) << "unexpected file " << name;
-    EXPECT_EQ(file.bytes, reference_->at(name).bytes) << name;
+    ASSERT_EQ(reference.count(name), 1u) << "unexpected file " << name;
+    EXPECT_EQ(file.bytes, reference.at(name).bytes) << name;
   }
   EXPECT_EQ(temporaries_in(cache()), std::vector<std::string>{});
 }
@@ -285,7 +280,7 @@ TEST_F(Interrupt, SigtermStopsTheBakeWith143AndBakesNoFurtherProject) {
   // A second project of the same run, never started: its outputs do not
   // appear and the report lists it as interrupted.
   const fs::path second = dir_.write("second/other.kiln.json", R"({"kiln": 1, "name": "other",
-    "ops": [{"id": "t", "op": "texture.checker", "params": {"width": 8, "height": 8}}],
+    "ops": [{"id": "t", "op": "texture.gradient", "params": {"width": 8, "height": 8}}],
     "exports": [{"name": "other_tex", "texture": "t"}]})");
   const fs::path report = dir_.path() / "report.json";
   auto [status, err] =
@@ -314,7 +309,7 @@ std::string big_text(int seed) {
   for (int k = 1; k <= 4; ++k) {
     const std::string id = "noise" + std::to_string(k);
     ops += std::string(k > 1 ? ",\n" : "") + "{\"id\": \"" + id +
-           "\", \"op\": \"texture.perlin\", \"params\": {\"width\": 1024, \"height\": 1024, "
+           "\", \"op\": \"texture.perlin\", \"params\": {\"width\": 512, \"height\": 512, "
            "\"frequency\": 64, \"octaves\": 2, \"seed\": " +
            std::to_string(seed * 10 + k) + "}}";
     exports +=
