@@ -93,8 +93,9 @@ struct BakeReport {
   std::string project;  // project name
   std::filesystem::path file;
   bool ok = false;
-  // BakeOptions::cancel stopped the bake: nothing was written or stored, and
-  // no diagnostic was added for it.
+  // BakeOptions::cancel stopped the bake: no output was written, no output
+  // entry stored (op results finished before stay cached), and no diagnostic
+  // added for it.
   bool cancelled = false;
   std::vector<OpReport> ops;  // ops that ran, in dependency order
   std::vector<ExportReport> exports;

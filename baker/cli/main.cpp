@@ -115,9 +115,7 @@ int run_bake(const BakeArgs& a) {
     size_t files = r.ok ? 1 : 0;
     for (const ExportReport& e : r.exports) files += e.files.size();
     if (r.ok) files += r.scene.size();
-    if (r.cancelled) {
-      // Said once for the run, below.
-    } else if (r.ok) {
+    if (r.ok) {
       size_t cached = 0, written = 0;
       for (const OpReport& op : r.ops) cached += op.cached;
       for (const ExportReport& e : r.exports)
@@ -131,7 +129,7 @@ int run_bake(const BakeArgs& a) {
                    "{:.0f} ms\n",
                    r.project, p, ran, ran == 1 ? "" : "s", cached, files, files == 1 ? "" : "s",
                    a.out_dir, written, r.ms);
-    } else {
+    } else if (!r.cancelled) {  // an interruption is said once for the run, below
       fmt::print(stderr, "kiln: {} failed ({} error{}); nothing written\n", p, d.error_count(),
                  d.error_count() == 1 ? "" : "s");
       ok = false;

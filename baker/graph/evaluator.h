@@ -79,10 +79,11 @@ struct EvalResult {
 
 // Evaluates the nodes `roots` need and returns the roots' values in order.
 // A root listed twice gets the same value twice. Errors stop scheduling new
-// ops; ops already running finish. Cancellation (EvalOptions::cancel) also
-// stops the ones that check it and discards what they all make. Data derived from a result
-// (OpContext::derived) is dropped once the result's consumers have all run,
-// before the ops they start begin; a root's lives until the evaluation ends.
+// ops; ops already running finish. Once EvalOptions::cancel is set no op
+// starts, the running ones that check it stop, and no result of an op that
+// ends from then on is kept. Data derived from a result (OpContext::derived)
+// is dropped once the result's consumers have all run, before the ops they
+// start begin; a root's lives until the evaluation ends.
 EvalResult evaluate(const Graph& graph, const std::vector<size_t>& roots, const EvalOptions& opts);
 
 }  // namespace kiln
