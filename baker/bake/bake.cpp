@@ -13,6 +13,7 @@
 #include "baker/bake/export_options.h"
 #include "baker/bake/output_bundle.h"
 #include "baker/bake/preview.h"
+#include "baker/cache/chunk_store.h"
 #include "baker/cache/local_cache.h"
 #include "baker/cache/op_manifest.h"
 #include "baker/graph/evaluator.h"
@@ -78,9 +79,27 @@ std::vector<GltfFile> preview_files(const GltfDocument& doc, const std::string& 
   return files;
 }
 
+// The PNG of a texture whose content hash is `hash`: from the cache when it
+// holds one (kind "png", keyed by that hash and png_encoding_version()), else
+// encoded and kept there. PNG encoding is a good part of a re-bake's time
+// when only a few textures changed.
+std::vector<uint8_t> texture_png(CacheStore* store, const Hash128& hash, const Texture& t) {
+  Hasher h;
+  h.add("png");
+  h.add(png_encoding_version());
+  h.add(hash);
+  const Hash128 key = h.finish();
+  if (store)
+    if (std::optional<std::vector<uint8_t>> png = store->get("png", key)) return std::move(*png);
+  std::vector<uint8_t> png = encode_png_rgba8(t.rgba.data(), t.width, t.height);
+  if (store) store->put("png", key, png);
+  return png;
+}
+
 // PNGs of every texture the mesh exports' materials use, encoded once for the
 // exports' previews and the scene; each texture is encoded by one task.
-PreviewImages encode_preview_images(const std::vector<const Material*>& materials) {
+PreviewImages encode_preview_images(const std::vector<const Material*>& materials,
+                                    CacheStore* store) {
   std::map<Hash128, const Texture*> unique;
   for (const Material* m : materials)
     for (const MaterialTexture* t :
@@ -90,7 +109,7 @@ PreviewImages encode_preview_images(const std::vector<const Material*>& material
   std::vector<std::vector<uint8_t>> pngs(list.size());
   tbb::parallel_for(size_t(0), list.size(), [&](size_t i) {
     const Texture& t = *list[i].second;
-    pngs[i] = encode_png_rgba8(t.rgba.data(), t.width, t.height);
+    pngs[i] = texture_png(store, list[i].first, t);
   });
   PreviewImages images;
   for (size_t i = 0; i < list.size(); ++i) images.emplace(list[i].first, std::move(pngs[i]));
@@ -113,15 +132,16 @@ bool check_project(const fs::path& path, Diagnostics& diags, Graph* graph) {
   return true;
 }
 
-std::vector<size_t> bake_roots(const Graph& graph) {
+std::vector<size_t> bake_roots(const Graph& graph, const std::vector<bool>* wanted) {
   std::vector<size_t> roots;
   std::set<size_t> seen;
   auto want = [&](size_t node) {
     if (seen.insert(node).second) roots.push_back(node);
   };
-  for (const ResolvedExport& x : graph.exports) {
-    want(x.node);
-    for (size_t m : x.materials) want(m);
+  for (size_t i = 0; i < graph.exports.size(); ++i) {
+    if (wanted && !(*wanted)[i]) continue;
+    want(graph.exports[i].node);
+    for (size_t m : graph.exports[i].materials) want(m);
   }
   return roots;
 }
@@ -144,6 +164,11 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     if (!x.mesh.empty()) read_export_options(x, *project.docs[x.doc], diags, export_options[i]);
   }
   if (diags.has_errors()) return report;
+  // A shard bakes some exports; a whole bake all of them.
+  const bool sharded = opts.shard_exports.has_value();
+  std::vector<bool> wanted(graph.exports.size(), !sharded);
+  if (sharded)
+    for (size_t i : *opts.shard_exports) wanted.at(i) = true;
 
   std::vector<OutputFile> files;
   std::vector<PreviewBounds> export_bounds(graph.exports.size());
@@ -173,10 +198,17 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
       }
     }
 
+  if (from_cache && sharded) {
+    // The whole bake's outputs are cached: nothing is left for a shard to do.
+    report.ok = true;
+    report.ms = ms_since(t0);
+    return report;
+  }
+
   if (!from_cache) {
     const size_t first_new_diagnostic = diags.all().size();
-    // Roots: every export's mesh or texture and every material it names.
-    const std::vector<size_t> roots = bake_roots(graph);
+    // Roots: every (wanted) export's mesh or texture and every material it names.
+    const std::vector<size_t> roots = bake_roots(graph, &wanted);
     std::map<size_t, size_t> root_index;  // node -> index into roots
     for (size_t i = 0; i < roots.size(); ++i) root_index.emplace(roots[i], i);
 
@@ -236,12 +268,12 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     tbb::task_arena arena(threads);
 
     std::vector<const Material*> preview_materials;
-    for (const ResolvedExport& x : graph.exports)
-      if (!x.decl.mesh.empty())
+    for (size_t i = 0; i < graph.exports.size(); ++i)
+      if (const ResolvedExport& x = graph.exports[i]; wanted[i] && !x.decl.mesh.empty())
         for (size_t m : x.materials)
           preview_materials.push_back(std::get<std::shared_ptr<Material>>(value_of(m)).get());
     PreviewImages images;
-    arena.execute([&] { images = encode_preview_images(preview_materials); });
+    arena.execute([&] { images = encode_preview_images(preview_materials, opts.store); });
 
     // Export processing is independent per export; each writes only its own
     // slot, so the outputs do not depend on the thread count.
@@ -249,6 +281,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     std::vector<std::string> errors(graph.exports.size());
     arena.execute([&] {
       tbb::parallel_for(size_t(0), graph.exports.size(), [&](size_t i) {
+        if (!wanted[i]) return;
         const ResolvedExport& x = graph.exports[i];
         ExportOutput& out = outputs[i];
         try {
@@ -278,7 +311,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
             const Texture& tex = *std::get<std::shared_ptr<Texture>>(value_of(x.node));
             out.texture = {x.decl.name, &tex, graph.nodes[x.node].hash};
             out.files.push_back(
-                {x.decl.name + ".png", encode_png_rgba8(tex.rgba.data(), tex.width, tex.height)});
+                {x.decl.name + ".png", texture_png(opts.store, graph.nodes[x.node].hash, tex)});
           }
         } catch (const std::exception& e) {
           errors[i] = e.what();
@@ -287,6 +320,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     });
 
     for (size_t i = 0; i < graph.exports.size(); ++i) {
+      if (!wanted[i]) continue;
       const ResolvedExport& x = graph.exports[i];
       const JsonDocument& doc = *project.docs[x.decl.doc];
       if (!errors[i].empty()) {
@@ -315,6 +349,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     std::vector<PreviewSource> scene_sources;  // every mesh export, in export order
     meshes.reserve(outputs.size());            // scene_sources point into it
     for (size_t i = 0; i < outputs.size(); ++i) {
+      if (!wanted[i]) continue;
       ExportOutput& out = outputs[i];
       for (GltfFile& f : out.files) files.push_back({opts.out_dir / f.name, std::move(f.bytes), i});
       if (out.is_mesh) {
@@ -324,6 +359,22 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
       } else {
         textures.push_back(out.texture);
       }
+    }
+
+    if (sharded) {
+      // Encoding the share's pack chunks leaves them in the cache for the
+      // whole bake; the pack itself is that bake's to write.
+      if (opts.store) {
+        StoredChunkEncodings encodings(*opts.store);
+        arena.execute(
+            [&] { build_pack(assemble_pack(project.name, meshes, textures), &encodings); });
+      }
+      for (size_t i = 0; i < graph.exports.size(); ++i)
+        if (wanted[i])
+          report.exports.push_back({graph.exports[i].decl.name, {}, outputs[i].bounds});
+      report.ok = true;
+      report.ms = ms_since(t0);
+      return report;
     }
 
     if (stop_requested()) return report;
@@ -346,7 +397,10 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
           },
           [&] {
             try {
-              pack = build_pack(assemble_pack(project.name, meshes, textures));
+              std::optional<StoredChunkEncodings> encodings;
+              if (opts.store) encodings.emplace(*opts.store);
+              pack = build_pack(assemble_pack(project.name, meshes, textures),
+                                encodings ? &*encodings : nullptr, &report.pack_build);
             } catch (...) {
               pack_error = std::current_exception();
             }
@@ -525,7 +579,12 @@ nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_
             {"ms", r.ms},        {"peak_bytes", r.peak_bytes}, {"ops", ops},
             {"exports", exports}};
     pj["interrupted"] = r.cancelled;
-    if (r.ok) pj["pack"] = file_json(r.pack);
+    if (r.ok) {
+      pj["pack"] = file_json(r.pack);
+      pj["pack"]["chunks_encoded"] = r.pack_build.chunks_encoded;
+      pj["pack"]["chunks_cached"] = r.pack_build.chunks_cached;
+      pj["pack"]["encode_ms"] = r.pack_build.encode_ms;
+    }
     if (r.ok && !r.scene.empty()) {
       json files = json::array();
       for (const FileReport& f : r.scene) files.push_back(file_json(f));

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -16,11 +17,12 @@
 #include "baker/graph/graph.h"
 #include "baker/ops/op_context.h"
 #include "formats/gltf/gltf_writer.h"
+#include "formats/pack/pack_writer.h"
 #include "formats/project/diagnostics.h"
 
 namespace kiln {
 
-class LocalCache;
+class CacheStore;
 
 struct BakeProgress {
   size_t done = 0;
@@ -50,12 +52,17 @@ struct BakeOptions {
   // for `kiln explain`, and where a bake's outputs are kept as one entry
   // (baker/bake/output_bundle.h): a bake whose exports are all unchanged
   // writes them from there without evaluating anything. Null: neither.
-  LocalCache* store = nullptr;
+  CacheStore* store = nullptr;
   // Once this reads true (a SIGINT, say), the bake stops at its next safe
   // point: no new op starts, nothing is stored or written, and the previous
   // outputs stay as they were; the report says `cancelled`. A flag set once
   // the renames of the outputs have begun lets them finish. Null: never.
   const std::atomic<bool>* cancel = nullptr;
+  // A share of a bake (kiln bake --shard): only these exports (indices into
+  // the graph's exports, as build_graph orders them) are evaluated and
+  // encoded, filling the caches; nothing is written, and the report's
+  // exports are these with no files. Empty optional: a whole bake.
+  std::optional<std::vector<size_t>> shard_exports;
 };
 
 struct OpReport {
@@ -100,6 +107,8 @@ struct BakeReport {
   std::vector<OpReport> ops;  // ops that ran, in dependency order
   std::vector<ExportReport> exports;
   FileReport pack;
+  // How its chunks were encoded (all zero when the outputs came from the cache).
+  PackBuildStats pack_build;
   std::vector<FileReport>
       scene;  // <project>.scene.glb (and .gltf files); empty without mesh exports
   PreviewBounds scene_bounds;
@@ -108,8 +117,9 @@ struct BakeReport {
 };
 
 // The nodes a bake of `graph` evaluates: every export's mesh or texture and
-// every material it names, each once, in export order.
-std::vector<size_t> bake_roots(const Graph& graph);
+// every material it names, each once, in export order; with `wanted` only
+// those of the exports it marks.
+std::vector<size_t> bake_roots(const Graph& graph, const std::vector<bool>* wanted = nullptr);
 
 // Reads and checks a project without running anything. Returns whether it
 // had no errors; `graph` is filled when it did not.

@@ -1,4 +1,4 @@
-// The `kiln` command: bake, check, ops, schema, inspect, view, cache, explain.
+// The `kiln` command: bake, watch, check, ops, schema, inspect, view, cache, explain.
 #include <signal.h>
 #include <unistd.h>
 
@@ -11,7 +11,9 @@
 #include <CLI/CLI.hpp>
 
 #include "baker/bake/bake.h"
+#include "baker/bake/shard.h"
 #include "baker/cache/local_cache.h"
+#include "baker/cache/remote_cache.h"
 #include "baker/cache/result_store.h"
 #include "baker/cli/cache_command.h"
 #include "baker/cli/explain.h"
@@ -19,6 +21,7 @@
 #include "baker/cli/progress.h"
 #include "baker/cli/stop_signals.h"
 #include "baker/cli/view.h"
+#include "baker/cli/watch.h"
 #include "baker/graph/project_schema.h"
 #include "baker/ops/registry.h"
 #include "formats/io/atomic_file.h"
@@ -66,6 +69,10 @@ struct BakeArgs {
   bool preview_quantize = false;
   std::string cache_dir;  // empty: default_cache_dir()
   bool no_cache = false;
+  std::string shard;                     // "K/N", or empty
+  std::vector<std::string> shard_costs;  // earlier --report files
+  std::string remote_cache;              // empty: none
+  bool remote_cache_readonly = false;
 };
 
 const char* signal_name(int sig) {
@@ -82,20 +89,57 @@ int run_bake(const BakeArgs& a) {
   std::set<std::filesystem::path> claimed;
   std::vector<BakeReport> reports;
   bool ok = true;
+  std::optional<ShardSpec> shard;
+  std::vector<std::vector<size_t>> shard_plan;
+  if (!a.shard.empty()) {
+    shard = parse_shard(a.shard);
+    if (!shard) {
+      fmt::print(stderr, "kiln: error: --shard {}: expected K/N with 1 <= K <= N <= {}\n", a.shard,
+                 kMaxShards);
+      return kExitUsage;
+    }
+    OpCosts costs;
+    try {
+      for (const std::string& f : a.shard_costs) read_op_costs(f, costs);
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "kiln: error: --shard-costs {}\n", e.what());
+      return kExitFailed;
+    }
+    shard_plan = plan_shard({a.projects.begin(), a.projects.end()}, *shard, costs);
+  }
   // One cache for every project of the run; its warnings (damaged entries,
   // an unwritable directory) never fail the bake.
   std::unique_ptr<LocalCache> cache;
+  std::unique_ptr<RemoteCache> remote;
+  std::unique_ptr<TieredCache> tiered;
+  CacheStore* store = nullptr;
   std::unique_ptr<StoredResults> results;
   if (!a.no_cache) {
     auto warn = [](const std::string& m) { fmt::print(stderr, "kiln: warning: {}\n", m); };
     cache = std::make_unique<LocalCache>(
         a.cache_dir.empty() ? default_cache_dir() : std::filesystem::path(a.cache_dir),
         kDefaultCacheMaxBytes, warn);
-    results = std::make_unique<StoredResults>(*cache, false, warn);
+    store = cache.get();
+    if (!a.remote_cache.empty()) {
+      std::string why;
+      std::optional<RemoteUrl> url = parse_remote_url(a.remote_cache, why);
+      if (!url) {  // the option's check already rejected it
+        fmt::print(stderr, "kiln: error: --remote-cache {}: {}\n", a.remote_cache, why);
+        return kExitUsage;
+      }
+      RemoteOptions ro;
+      ro.read_only = a.remote_cache_readonly;
+      remote = std::make_unique<RemoteCache>(*url, ro, warn);
+      tiered = std::make_unique<TieredCache>(*cache, *remote);
+      store = tiered.get();
+    }
+    results = std::make_unique<StoredResults>(*store, false, warn);
   }
-  for (const std::string& p : a.projects) {
+  for (size_t pi = 0; pi < a.projects.size(); ++pi) {
+    const std::string& p = a.projects[pi];
     if (stop.requested()) break;
     BakeOptions o;
+    if (shard) o.shard_exports = shard_plan[pi];
     o.out_dir = a.out_dir;
     o.threads = a.threads;
     o.claimed_paths = &claimed;
@@ -103,7 +147,7 @@ int run_bake(const BakeArgs& a) {
     o.preview.draco = a.preview_draco;
     o.preview.quantize = a.preview_quantize;
     o.cache = results.get();
-    o.store = cache.get();
+    o.store = store;
     o.on_progress = [&](const BakeProgress& e) { progress.on_event(e); };
     o.cancel = &stop.requested();
     if (v == Verbosity::Verbose) fmt::print(stderr, "kiln: baking {}\n", p);
@@ -123,7 +167,13 @@ int run_bake(const BakeArgs& a) {
       for (const FileReport& f : r.scene) written += f.written;
       written += r.pack.written;
       const size_t ran = r.ops.size() - cached;
-      if (v != Verbosity::Quiet)
+      if (shard && v != Verbosity::Quiet)
+        fmt::print(stderr,
+                   "kiln: shard {}/{} of {} ({}): {} export{}; {} op{} run, {} cached; nothing "
+                   "written (a bake without --shard writes the outputs); {:.0f} ms\n",
+                   shard->index, shard->count, r.project, p, r.exports.size(),
+                   r.exports.size() == 1 ? "" : "s", ran, ran == 1 ? "" : "s", cached, r.ms);
+      else if (v != Verbosity::Quiet)
         fmt::print(stderr,
                    "kiln: baked {} ({}): {} op{} run, {} cached; {} file{} in {}, {} written; "
                    "{:.0f} ms\n",
@@ -152,7 +202,9 @@ int run_bake(const BakeArgs& a) {
     double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     try {
-      write_file_atomic(a.report, report_json(reports, ms).dump(2) + "\n");
+      nlohmann::json j = report_json(reports, ms);
+      if (shard) j["shard"] = {{"index", shard->index}, {"count", shard->count}};
+      write_file_atomic(a.report, j.dump(2) + "\n");
     } catch (const std::exception& e) {
       fmt::print(stderr, "kiln: error: {}\n", e.what());
       return kExitFailed;
@@ -206,11 +258,38 @@ int main(int argc, char** argv) {
                      "Compress preview triangles with KHR_draco_mesh_compression");
   bake_cmd->add_flag("--preview-quantize", bake.preview_quantize,
                      "Store preview attributes as integers (KHR_mesh_quantization)");
-  bake_cmd->add_flag("--no-cache", bake.no_cache,
-                     "Compute every op; neither read nor fill the result cache");
+  CLI::Option* no_cache_flag = bake_cmd->add_flag(
+      "--no-cache", bake.no_cache, "Compute every op; neither read nor fill the result cache");
+  bake_cmd
+      ->add_option("--shard", bake.shard,
+                   "Bake share K of N of the exports into the caches and write nothing "
+                   "(docs/ci.md)")
+      ->type_name("K/N")
+      ->excludes(no_cache_flag);
+  bake_cmd
+      ->add_option("--shard-costs", bake.shard_costs,
+                   "Balance the shares by the op times in these earlier --report files")
+      ->type_name("REPORT");
   bake_cmd->add_option("--cache-dir", bake.cache_dir,
                        "Result cache directory (default: $XDG_CACHE_HOME/kiln, else "
                        "~/.cache/kiln); unused with --no-cache");
+  auto* remote_cache = bake_cmd
+                           ->add_option("--remote-cache", bake.remote_cache,
+                                        "Also share op results and outputs through this HTTP cache "
+                                        "(bazel-remote, WebDAV): http://HOST[:PORT][/PREFIX]")
+                           ->type_name("URL")
+                           ->check([](const std::string& text) {
+                             std::string why;
+                             return parse_remote_url(text, why) ? std::string() : why;
+                           })
+                           ->excludes(no_cache_flag);
+  bake_cmd
+      ->add_flag("--remote-cache-readonly", bake.remote_cache_readonly,
+                 "Only read from --remote-cache; never upload")
+      ->needs(remote_cache);
+
+  WatchArgs watch;
+  CLI::App* watch_cmd = add_watch_command(app, watch);
 
   std::vector<std::string> check_projects;
   CLI::App* check_cmd =
@@ -262,6 +341,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*bake_cmd) return run_bake(bake);
+    if (*watch_cmd) return run_watch(watch);
     if (*check_cmd) return run_check(check_projects);
     if (*ops_cmd) return run_ops(ops_json, ops_md);
     if (*schema_cmd) {

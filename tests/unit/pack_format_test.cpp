@@ -20,6 +20,7 @@
 #include "formats/pack/pack_reader.h"
 #include "formats/pack/pack_writer.h"
 #include "packer/pack_records.h"
+#include "support/memory_chunk_cache.h"
 #include "support/pack_editing.h"
 
 namespace kiln {
@@ -128,6 +129,74 @@ TEST(PackFormat, Deterministic) {
   Bytes a = build_pack(sample_chunks());
   Bytes b = build_pack(sample_chunks());
   EXPECT_EQ(a, b);
+}
+
+TEST(PackFormat, CachedEncodingsGiveTheSameBytesWithoutEncodingAgain) {
+  test::MemoryChunkCache cache;
+  const Bytes uncached = build_pack(sample_chunks());
+  EXPECT_EQ(build_pack(sample_chunks(), &cache), uncached);
+  // Every chunk with bytes and a codec was offered, the empty and raw ones not.
+  EXPECT_EQ(cache.puts, 3u);
+  EXPECT_EQ(cache.hits, 0u);
+  PackBuildStats stats;
+  EXPECT_EQ(build_pack(sample_chunks(), &cache, &stats), uncached);
+  EXPECT_EQ(cache.puts, 3u);
+  EXPECT_EQ(cache.hits, 3u);
+  EXPECT_EQ(stats.chunks_cached, 3u);
+  EXPECT_EQ(stats.chunks_encoded, 0u);
+  EXPECT_EQ(stats.encode_ms, 0.0);
+}
+
+TEST(PackFormat, IdenticalChunksAreEncodedOnce) {
+  const Bytes big = repetitive_bytes(300000);
+  const std::vector<PackChunkInput> chunks{
+      {"tex/a-srgb", ChunkKind::Texture, Codec::Zstd, big},
+      {"tex/a-linear", ChunkKind::Texture, Codec::Zstd, big},
+      {"other", ChunkKind::Meta, Codec::Zstd, text_bytes("{}")}};
+  PackBuildStats stats;
+  const Bytes pack = build_pack(chunks, nullptr, &stats);
+  EXPECT_EQ(stats.chunks_encoded, 2u);
+  EXPECT_EQ(stats.chunks_cached, 1u);
+  PackReader r{std::span<const uint8_t>(pack)};
+  EXPECT_EQ(r.decode(0), big);
+  EXPECT_EQ(r.decode(1), big);
+  EXPECT_EQ(r.chunk(0).stored_size, r.chunk(1).stored_size);
+}
+
+TEST(PackFormat, EncodingKeysDependOnCodecAndBytesNotOnName) {
+  const PackChunkInput a{"a", ChunkKind::Meta, Codec::Zstd, text_bytes("{\"x\":1}")};
+  PackChunkInput renamed = a;
+  renamed.name = "b";
+  renamed.kind = ChunkKind::Texture;
+  PackChunkInput other_codec = a;
+  other_codec.codec = Codec::None;
+  PackChunkInput other_bytes = a;
+  other_bytes.data.back() ^= 1;
+  EXPECT_EQ(chunk_encoding_key(a), chunk_encoding_key(renamed));
+  EXPECT_FALSE(chunk_encoding_key(a) == chunk_encoding_key(other_codec));
+  EXPECT_FALSE(chunk_encoding_key(a) == chunk_encoding_key(other_bytes));
+}
+
+TEST(PackFormat, CachedEncodingsThatDoNotFitTheChunkAreIgnored) {
+  test::MemoryChunkCache cache;
+  const Bytes uncached = build_pack(sample_chunks());
+  build_pack(sample_chunks(), &cache);
+  ASSERT_EQ(cache.entries.size(), 3u);
+  // Entries that cannot be an encoding of their chunk: too short, a codec the
+  // chunk did not ask for, a wrong decoded size, bytes no smaller than the chunk.
+  std::vector<std::function<void(Bytes&)>> damage = {
+      [](Bytes& b) { b.resize(5); },
+      [](Bytes& b) { put_u32(b, 0, uint32_t(Codec::Draco)); },
+      [](Bytes& b) { put_u64(b, 4, u64_at(b, 4) + 1); },
+      [](Bytes& b) { b.resize(b.size() + 400000, 0); },
+  };
+  for (size_t d = 0; d < damage.size(); ++d) {
+    test::MemoryChunkCache bad;
+    bad.entries = cache.entries;
+    for (auto& [key, bytes] : bad.entries) damage[d](bytes);
+    EXPECT_EQ(build_pack(sample_chunks(), &bad), uncached) << "damage " << d;
+    EXPECT_EQ(bad.puts, 3u) << "damage " << d;  // encoded afresh and offered again
+  }
 }
 
 TEST(PackFormat, WriterRejectsBadInput) {
