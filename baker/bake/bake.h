@@ -55,7 +55,8 @@ struct BakeOptions {
   CacheStore* store = nullptr;
   // Once this reads true (a SIGINT, say), the bake stops at its next safe
   // point: no new op starts, nothing is stored or written, and the previous
-  // outputs stay as they were. Null: never.
+  // outputs stay as they were; the report says `cancelled`. A flag set once
+  // the renames of the outputs have begun lets them finish. Null: never.
   const std::atomic<bool>* cancel = nullptr;
   // A share of a bake (kiln bake --shard): only these exports (indices into
   // the graph's exports, as build_graph orders them) are evaluated and
@@ -99,6 +100,10 @@ struct BakeReport {
   std::string project;  // project name
   std::filesystem::path file;
   bool ok = false;
+  // BakeOptions::cancel stopped the bake: no output was written, no output
+  // entry stored (op results finished before stay cached), and no diagnostic
+  // added for it.
+  bool cancelled = false;
   std::vector<OpReport> ops;  // ops that ran, in dependency order
   std::vector<ExportReport> exports;
   FileReport pack;
@@ -125,7 +130,9 @@ bool check_project(const std::filesystem::path& project, Diagnostics& diags,
 // mesh export, `<name>.scene.glb` with every mesh export when there is one,
 // and one `<export>.png` per texture export (with opts.gltf_files also
 // `.gltf`, `.bin` and PNG files per preview). Nothing is written unless the
-// whole bake succeeds, and two outputs of one name are an error.
+// whole bake succeeds, and two outputs of one name are an error. Changed
+// files are all written to temporaries first and then renamed into place, so
+// a bake cancelled before the renames leaves every output as it was.
 BakeReport bake_project(const std::filesystem::path& project, const BakeOptions& opts,
                         Diagnostics& diags);
 

@@ -1,4 +1,5 @@
 // The `kiln` command: bake, watch, check, ops, schema, inspect, view, cache, explain.
+#include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -18,6 +19,7 @@
 #include "baker/cli/explain.h"
 #include "baker/cli/inspect.h"
 #include "baker/cli/progress.h"
+#include "baker/cli/stop_signals.h"
 #include "baker/cli/view.h"
 #include "baker/cli/watch.h"
 #include "baker/graph/project_schema.h"
@@ -73,8 +75,15 @@ struct BakeArgs {
   bool remote_cache_readonly = false;
 };
 
+const char* signal_name(int sig) {
+  return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal";
+}
+
 int run_bake(const BakeArgs& a) {
   auto t0 = std::chrono::steady_clock::now();
+  // A SIGINT or SIGTERM stops the bake at its next safe point with the
+  // outputs as they were; a second one ends kiln at once.
+  StopSignals stop;
   Verbosity v = a.quiet ? Verbosity::Quiet : a.verbose ? Verbosity::Verbose : Verbosity::Normal;
   ProgressPrinter progress(v, isatty(STDERR_FILENO) != 0);
   std::set<std::filesystem::path> claimed;
@@ -128,6 +137,7 @@ int run_bake(const BakeArgs& a) {
   }
   for (size_t pi = 0; pi < a.projects.size(); ++pi) {
     const std::string& p = a.projects[pi];
+    if (stop.requested()) break;
     BakeOptions o;
     if (shard) o.shard_exports = shard_plan[pi];
     o.out_dir = a.out_dir;
@@ -139,6 +149,7 @@ int run_bake(const BakeArgs& a) {
     o.cache = results.get();
     o.store = store;
     o.on_progress = [&](const BakeProgress& e) { progress.on_event(e); };
+    o.cancel = &stop.requested();
     if (v == Verbosity::Verbose) fmt::print(stderr, "kiln: baking {}\n", p);
     Diagnostics d;
     BakeReport r = bake_project(p, o, d);
@@ -168,12 +179,24 @@ int run_bake(const BakeArgs& a) {
                    "{:.0f} ms\n",
                    r.project, p, ran, ran == 1 ? "" : "s", cached, files, files == 1 ? "" : "s",
                    a.out_dir, written, r.ms);
-    } else {
+    } else if (!r.cancelled) {  // an interruption is said once for the run, below
       fmt::print(stderr, "kiln: {} failed ({} error{}); nothing written\n", p, d.error_count(),
                  d.error_count() == 1 ? "" : "s");
       ok = false;
     }
     reports.push_back(std::move(r));
+  }
+  if (stop.requested()) {
+    const bool all_baked = reports.size() == a.projects.size() && !reports.back().cancelled;
+    fmt::print(stderr, "kiln: interrupted by {}; {}\n", signal_name(stop.signal()),
+               all_baked ? "every project was baked" : "outputs left as they were");
+    // The report lists the projects never started as interrupted too.
+    for (size_t i = reports.size(); i < a.projects.size(); ++i) {
+      BakeReport r;
+      r.file = a.projects[i];
+      r.cancelled = true;
+      reports.push_back(std::move(r));
+    }
   }
   if (!a.report.empty()) {
     double ms =
@@ -187,6 +210,7 @@ int run_bake(const BakeArgs& a) {
       return kExitFailed;
     }
   }
+  if (stop.requested()) return stop.exit_code();
   return ok ? kExitOk : kExitFailed;
 }
 
