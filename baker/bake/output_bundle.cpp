@@ -29,6 +29,12 @@ PreviewBounds bounds_from_json(const json& j) {
   return b;
 }
 
+// Whether `name` is one plain file name: a damaged entry must not make a bake
+// write anywhere but its output directory.
+bool is_plain_file_name(const std::string& name) {
+  return !name.empty() && name.find('/') == std::string::npos && name != "." && name != "..";
+}
+
 void add_preview_options(Hasher& h, const BakeOptions& opts) {
   h.add(uint64_t(opts.gltf_files) | uint64_t(opts.preview.draco) << 1 |
         uint64_t(opts.preview.quantize) << 2);
@@ -107,8 +113,7 @@ std::optional<ExportEntry> decode_export_entry(std::span<const uint8_t> bytes, s
       e.geobuffers.push_back(decode_geobuffer(take(g.get<uint64_t>())));
     for (const json& f : meta.at("files")) {
       GltfFile file{f.at(0).get<std::string>(), {}};
-      if (file.name.empty() || file.name.find('/') != std::string::npos || file.name == "." ||
-          file.name == "..")
+      if (!is_plain_file_name(file.name))
         throw std::runtime_error("a file name is not a plain name");
       std::span<const uint8_t> part = take(f.at(1).get<uint64_t>());
       file.bytes.assign(part.begin(), part.end());
@@ -163,10 +168,7 @@ std::optional<OutputBundle> decode_output_bundle(std::span<const uint8_t> bytes,
       BundleFile file{
           f.at(0).get<std::string>(), f.at(1).get<uint64_t>(),
           std::vector<uint8_t>(blobs.begin() + long(at), blobs.begin() + long(at + size))};
-      // A name is one plain file name: a damaged entry must not write
-      // anywhere else.
-      if (file.name.empty() || file.name.find('/') != std::string::npos || file.name == "." ||
-          file.name == "..") {
+      if (!is_plain_file_name(file.name)) {
         why = "a file name is not a plain name";
         return std::nullopt;
       }

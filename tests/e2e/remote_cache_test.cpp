@@ -1,9 +1,7 @@
 // End-to-end: `kiln bake --remote-cache` against nginx serving WebDAV PUTs
 // (a plain HTTP cache in Bazel's protocol), and against servers that are
 // down or broken (docs/cache.md, "Remote cache").
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -20,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "baker/cache/local_cache.h"
+#include "support/loopback.h"
 #include "support/run_kiln.h"
 #include "support/temp_dir.h"
 
@@ -34,18 +33,6 @@ using nlohmann::json;
 // A sample that bakes in well under a second, with meshes, textures and
 // materials: op results of every type go through the remote.
 const fs::path kProject = fs::path(KILN_SOURCE_DIR) / "assets/materials/materials.kiln.json";
-
-int unused_port() {
-  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t n = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &n);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
 
 // Every file below `dir` by its relative path, with its bytes.
 std::map<std::string, std::string> tree(const fs::path& dir) {
@@ -90,7 +77,7 @@ class Nginx {
   Nginx() {
     const fs::path root = dir_.path() / "root";
     fs::create_directories(root);
-    port_ = unused_port();
+    port_ = kiln::test::unused_port();
     std::string conf;
     // As root, workers would run as `nobody` and could not write the root.
     if (::geteuid() == 0) conf += "user root;\n";
@@ -280,7 +267,7 @@ class RemoteCacheFaults : public ::testing::Test {
 };
 
 TEST_F(RemoteCacheFaults, NothingListeningCostsAWarningAndALocalBake) {
-  const std::string url = "http://127.0.0.1:" + std::to_string(unused_port());
+  const std::string url = "http://127.0.0.1:" + std::to_string(kiln::test::unused_port());
   Bake b = bake(tmp.path() / "b", {"--remote-cache", url});
   ASSERT_EQ(b.run.code, 0) << b.run.err;
   EXPECT_NE(b.run.err.find("kiln: warning: remote cache " + url), std::string::npos) << b.run.err;

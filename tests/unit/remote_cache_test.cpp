@@ -1,7 +1,5 @@
 // The remote cache: SHA-256, URLs, the hand-encoded ActionResult, and the
 // client against an in-process HTTP server that stores, fails or lies.
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -19,6 +17,7 @@
 #include "baker/cache/local_cache.h"
 #include "baker/cache/remote_cache.h"
 #include "baker/cache/sha256.h"
+#include "support/loopback.h"
 #include "support/temp_dir.h"
 
 namespace {
@@ -199,19 +198,6 @@ TEST(RemoteActionKey, IsFixedAndSeparatesKindsAndKeys) {
 }
 
 // ---- the client against a server
-
-// A port on loopback that nothing listens on (bound, then released).
-int unused_port() {
-  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t n = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &n);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
 
 // An HTTP cache in memory: GET, HEAD and PUT of any path. `fault`, when set,
 // answers a request instead when it returns true.
@@ -407,7 +393,8 @@ TEST(RemoteCache, ServerErrorsAreRetriedThenSwitchTheRemoteOff) {
 
 TEST(RemoteCache, NothingListeningSwitchesTheRemoteOffWithAWarning) {
   Warnings w;
-  RemoteCache cache(url_of("http://127.0.0.1:" + std::to_string(unused_port())), quick(), w.fn());
+  RemoteCache cache(url_of("http://127.0.0.1:" + std::to_string(kiln::test::unused_port())),
+                    quick(), w.fn());
   EXPECT_FALSE(cache.put("value", kKey, kBlob));
   EXPECT_FALSE(cache.enabled());
   EXPECT_TRUE(w.any_contains("could not connect"));
@@ -502,7 +489,8 @@ TEST(TieredCache, ARemoteThatIsDownLeavesTheLocalCacheWorking) {
   kiln::test::TempDir tmp;
   kiln::LocalCache local(tmp.path());
   Warnings w;
-  RemoteCache remote(url_of("http://127.0.0.1:" + std::to_string(unused_port())), quick(), w.fn());
+  RemoteCache remote(url_of("http://127.0.0.1:" + std::to_string(kiln::test::unused_port())),
+                     quick(), w.fn());
   kiln::TieredCache tiered(local, remote);
   EXPECT_FALSE(tiered.get("value", kKey));
   EXPECT_TRUE(tiered.put("value", kKey, kBlob));
