@@ -101,6 +101,19 @@ void record_result(const std::string& id, const std::shared_ptr<Texture>& tex, O
 // ---------------------------------------------------------------------------
 // Test ops.
 
+// A texture op of this file's test registry.
+OpSpec test_op(std::string name, std::string doc, std::vector<InputSpec> inputs,
+               std::vector<ParamSpec> params, OpRun run) {
+  OpSpec s;
+  s.name = std::move(name);
+  s.doc = std::move(doc);
+  s.inputs = std::move(inputs);
+  s.output = ValueType::texture;
+  s.params = std::move(params);
+  s.run = std::move(run);
+  return s;
+}
+
 // Pixel k holds value + k in every channel (mod 65536).
 Value run_source(OpContext& ctx) {
   const int side = ctx.param_int("side");
@@ -109,17 +122,6 @@ Value run_source(OpContext& ctx) {
   for (size_t i = 0; i < tex->rgba.size(); ++i) tex->rgba[i] = uint16_t(value + int(i / 4));
   record_result(ctx.op_id(), tex);
   return tex;
-}
-
-OpSpec source_spec() {
-  OpSpec s;
-  s.name = "test.source";
-  s.doc = "A side x side texture holding `value` (plus the pixel index).";
-  s.output = ValueType::texture;
-  s.params = {ParamSpec::Integer("value", 0, 0, 65535, "First pixel's channels."),
-              ParamSpec::Integer("side", 1, 1, 64, "Width and height.")};
-  s.run = run_source;
-  return s;
 }
 
 // Channel-wise sum of every input plus `bias`, mod 65536; reads inputs only.
@@ -138,28 +140,7 @@ Value run_add(OpContext& ctx) {
   return out;
 }
 
-OpSpec add_spec() {
-  OpSpec s;
-  s.name = "test.add";
-  s.doc = "Sum of its inputs.";
-  s.inputs = {{"in", ValueType::texture, true, false}};
-  s.output = ValueType::texture;
-  s.params = {ParamSpec::Integer("bias", 0, 0, 65535, "Added to every channel.")};
-  s.run = run_add;
-  return s;
-}
-
 // Two optional named inputs, summed: only used to see input names in hashes.
-OpSpec named_spec() {
-  OpSpec s;
-  s.name = "test.named";
-  s.doc = "Sum of its named inputs.";
-  s.inputs = {{"x", ValueType::texture, false, true}, {"y", ValueType::texture, false, true}};
-  s.output = ValueType::texture;
-  s.params = {ParamSpec::Integer("bias", 0, 0, 65535, "Added to every channel.")};
-  s.run = run_add;
-  return s;
-}
 
 // Takes its input for modification and adds `delta` to every channel.
 Value run_inplace(OpContext& ctx) {
@@ -175,31 +156,9 @@ Value run_inplace(OpContext& ctx) {
   return tex;
 }
 
-OpSpec inplace_spec() {
-  OpSpec s;
-  s.name = "test.inplace";
-  s.doc = "Its input plus `delta`, changed in place when possible.";
-  s.inputs = {{"in", ValueType::texture, false, false}};
-  s.output = ValueType::texture;
-  s.params = {ParamSpec::Integer("delta", 1, 0, 65535, "Added to every channel.")};
-  s.run = run_inplace;
-  return s;
-}
-
 Value run_fail(OpContext&) {
   tracker().failed = true;
   throw OpError("value", "boom");
-}
-
-OpSpec fail_spec() {
-  OpSpec s;
-  s.name = "test.fail";
-  s.doc = "Always fails, blaming `value`.";
-  s.inputs = {{"in", ValueType::texture, true, true}};
-  s.output = ValueType::texture;
-  s.params = {ParamSpec::Integer("value", 0, 0, 65535, "Blamed.")};
-  s.run = run_fail;
-  return s;
 }
 
 // A source that stays in its run function until another test.slow op has
@@ -221,17 +180,6 @@ Value run_slow(OpContext& ctx) {
   return tex;
 }
 
-OpSpec slow_spec() {
-  OpSpec s;
-  s.name = "test.slow";
-  s.doc = "A 1x1 `value` texture made slowly.";
-  s.output = ValueType::texture;
-  s.params = {ParamSpec::Integer("value", 0, 0, 65535, "Every channel."),
-              ParamSpec::Integer("wait_ms", 5, 0, 60000, "Longest wait for a concurrent peer.")};
-  s.run = run_slow;
-  return s;
-}
-
 // A 1x1 texture; logs two lines (the second about `value`), then fails when `fail`.
 Value run_log(OpContext& ctx) {
   ctx.log("first note");
@@ -240,17 +188,6 @@ Value run_log(OpContext& ctx) {
   auto tex = std::make_shared<Texture>(1, 1);
   record_result(ctx.op_id(), tex);
   return tex;
-}
-
-OpSpec log_spec() {
-  OpSpec s;
-  s.name = "test.log";
-  s.doc = "Logs two lines.";
-  s.output = ValueType::texture;
-  s.params = {ParamSpec::Integer("value", 0, 0, 65535, "Named by the second line."),
-              ParamSpec::Boolean("fail", false, "Throw after logging.")};
-  s.run = run_log;
-  return s;
 }
 
 // What test.derived shares: counts its destruction.
@@ -296,18 +233,6 @@ Value run_derived(OpContext& ctx) {
   return tex;
 }
 
-OpSpec derived_spec() {
-  OpSpec s;
-  s.name = "test.derived";
-  s.doc = "Shares an object derived from its input.";
-  s.inputs = {{"in", ValueType::texture, false, false}};
-  s.output = ValueType::texture;
-  s.params = {ParamSpec::Text("key", "scene", "Key of the derived object."),
-              ParamSpec::Integer("expect", 1, 1, 64, "Callers make waits for (key \"wait\").")};
-  s.run = run_derived;
-  return s;
-}
-
 // Records how many derived objects had been destroyed when it ran.
 Value run_observe(OpContext& ctx) {
   {
@@ -319,32 +244,12 @@ Value run_observe(OpContext& ctx) {
   return tex;
 }
 
-OpSpec observe_spec() {
-  OpSpec s;
-  s.name = "test.observe";
-  s.doc = "Notes how many derived objects are gone.";
-  s.inputs = {{"in", ValueType::texture, true, false}};
-  s.output = ValueType::texture;
-  s.run = run_observe;
-  return s;
-}
-
 // Sets the cancel flag, then returns a 1x1 texture as if nothing happened.
 Value run_cancel(OpContext& ctx) {
   tracker().cancel = true;
   auto tex = std::make_shared<Texture>(1, 1);
   record_result(ctx.op_id(), tex);
   return tex;
-}
-
-OpSpec cancel_spec() {
-  OpSpec s;
-  s.name = "test.cancel";
-  s.doc = "Sets the cancel flag.";
-  s.inputs = {{"in", ValueType::texture, true, true}};
-  s.output = ValueType::texture;
-  s.run = run_cancel;
-  return s;
 }
 
 // A parallel loop of `iterations` steps of 5 ms each that checks for
@@ -365,27 +270,49 @@ Value run_spin(OpContext& ctx) {
   return tex;
 }
 
-OpSpec spin_spec() {
-  OpSpec s;
-  s.name = "test.spin";
-  s.doc = "A long parallel loop that sets the cancel flag as it starts.";
-  s.output = ValueType::texture;
-  s.params = {ParamSpec::Integer("iterations", 1, 1, 100000, "Steps of 5 ms.")};
-  s.run = run_spin;
-  return s;
-}
-
-const OpRegistration source_reg{source_spec()};
-const OpRegistration add_reg{add_spec()};
-const OpRegistration named_reg{named_spec()};
-const OpRegistration inplace_reg{inplace_spec()};
-const OpRegistration fail_reg{fail_spec()};
-const OpRegistration slow_reg{slow_spec()};
-const OpRegistration log_reg{log_spec()};
-const OpRegistration derived_reg{derived_spec()};
-const OpRegistration observe_reg{observe_spec()};
-const OpRegistration cancel_reg{cancel_spec()};
-const OpRegistration spin_reg{spin_spec()};
+const OpRegistration source_reg{
+    test_op("test.source", "A side x side texture holding `value` (plus the pixel index).", {},
+            {ParamSpec::Integer("value", 0, 0, 65535, "First pixel's channels."),
+             ParamSpec::Integer("side", 1, 1, 64, "Width and height.")},
+            run_source)};
+const OpRegistration add_reg{
+    test_op("test.add", "Sum of its inputs.", {{"in", ValueType::texture, true, false}},
+            {ParamSpec::Integer("bias", 0, 0, 65535, "Added to every channel.")}, run_add)};
+const OpRegistration named_reg{
+    test_op("test.named", "Sum of its named inputs.",
+            {{"x", ValueType::texture, false, true}, {"y", ValueType::texture, false, true}},
+            {ParamSpec::Integer("bias", 0, 0, 65535, "Added to every channel.")}, run_add)};
+const OpRegistration inplace_reg{
+    test_op("test.inplace", "Its input plus `delta`, changed in place when possible.",
+            {{"in", ValueType::texture, false, false}},
+            {ParamSpec::Integer("delta", 1, 0, 65535, "Added to every channel.")}, run_inplace)};
+const OpRegistration fail_reg{
+    test_op("test.fail", "Always fails, blaming `value`.", {{"in", ValueType::texture, true, true}},
+            {ParamSpec::Integer("value", 0, 0, 65535, "Blamed.")}, run_fail)};
+const OpRegistration slow_reg{
+    test_op("test.slow", "A 1x1 `value` texture made slowly.", {},
+            {ParamSpec::Integer("value", 0, 0, 65535, "Every channel."),
+             ParamSpec::Integer("wait_ms", 5, 0, 60000, "Longest wait for a concurrent peer.")},
+            run_slow)};
+const OpRegistration log_reg{
+    test_op("test.log", "Logs two lines.", {},
+            {ParamSpec::Integer("value", 0, 0, 65535, "Named by the second line."),
+             ParamSpec::Boolean("fail", false, "Throw after logging.")},
+            run_log)};
+const OpRegistration derived_reg{
+    test_op("test.derived", "Shares an object derived from its input.",
+            {{"in", ValueType::texture, false, false}},
+            {ParamSpec::Text("key", "scene", "Key of the derived object."),
+             ParamSpec::Integer("expect", 1, 1, 64, "Callers make waits for (key \"wait\").")},
+            run_derived)};
+const OpRegistration observe_reg{test_op("test.observe", "Notes how many derived objects are gone.",
+                                         {{"in", ValueType::texture, true, false}}, {},
+                                         run_observe)};
+const OpRegistration cancel_reg{test_op("test.cancel", "Sets the cancel flag.",
+                                        {{"in", ValueType::texture, true, true}}, {}, run_cancel)};
+const OpRegistration spin_reg{
+    test_op("test.spin", "A long parallel loop that sets the cancel flag as it starts.", {},
+            {ParamSpec::Integer("iterations", 1, 1, 100000, "Steps of 5 ms.")}, run_spin)};
 
 // ---------------------------------------------------------------------------
 // Helpers.
