@@ -13,6 +13,7 @@
 namespace {
 
 namespace fs = std::filesystem;
+using kiln::test::files_below;
 using kiln::test::kiln;
 using kiln::test::quote;
 using kiln::test::run_command;
@@ -61,13 +62,6 @@ Bake bake(const fs::path& project, const fs::path& out, const std::vector<std::s
   return b;
 }
 
-std::map<std::string, std::string> files_of(const fs::path& dir) {
-  std::map<std::string, std::string> out;
-  for (const auto& e : fs::directory_iterator(dir))
-    out[e.path().filename().string()] = slurp(e.path());
-  return out;
-}
-
 std::map<std::string, fs::file_time_type> times_of(const fs::path& dir) {
   std::map<std::string, fs::file_time_type> out;
   for (const auto& e : fs::directory_iterator(dir))
@@ -92,7 +86,7 @@ TEST_F(Incremental, ARebakeWithNothingChangedRunsNoOpAndRewritesNoFile) {
   ASSERT_EQ(cold.run.code, 0) << cold.run.err;
   ASSERT_EQ(cold.cached.size(), 6u);
   for (const auto& [id, c] : cold.cached) EXPECT_FALSE(c) << id;
-  const auto files = files_of(out);
+  const auto files = files_below(out);
   // Old enough that a rewrite would show.
   for (const auto& e : fs::directory_iterator(out))
     fs::last_write_time(e.path(), fs::file_time_type::clock::now() - std::chrono::hours(1));
@@ -104,7 +98,7 @@ TEST_F(Incremental, ARebakeWithNothingChangedRunsNoOpAndRewritesNoFile) {
   for (const auto& [id, c] : warm.cached) EXPECT_TRUE(c) << id;
   // Only what the exports need directly is loaded: the roots.
   EXPECT_EQ(warm.cached.count("noise"), 0u);
-  EXPECT_EQ(files_of(out), files);
+  EXPECT_EQ(files_below(out), files);
   EXPECT_EQ(times_of(out), times);
   for (const json& e : warm.report["exports"])
     for (const json& f : e["files"]) EXPECT_FALSE(f["written"].get<bool>()) << f.dump();
@@ -132,7 +126,7 @@ TEST_F(Incremental, AChangedLeafParameterRerunsOnlyThatOpAndItsDownstream) {
   // The same files as a bake from scratch.
   const fs::path fresh = dir.path() / "fresh" / "files";
   ASSERT_EQ(bake(project, fresh, {"--no-cache"}).run.code, 0);
-  EXPECT_EQ(files_of(out), files_of(fresh));
+  EXPECT_EQ(files_below(out), files_below(fresh));
 }
 
 TEST_F(Incremental, NoCacheBakesEverythingAndStoresNothing) {
@@ -157,25 +151,25 @@ size_t damage(const fs::path& cache, const std::string& kind) {
 
 TEST_F(Incremental, DamagedOutputsAreAWarningAndComeFromTheCachedResults) {
   ASSERT_EQ(bake(project, out, {"--cache-dir", cache.string()}).run.code, 0);
-  const auto files = files_of(out);
+  const auto files = files_below(out);
   ASSERT_EQ(damage(cache, "output"), 1u);
   const Bake b = bake(project, out, {"--cache-dir", cache.string()});
   ASSERT_EQ(b.run.code, 0) << b.run.err;
   EXPECT_NE(b.run.err.find("warning"), std::string::npos) << b.run.err;
-  EXPECT_EQ(files_of(out), files);
+  EXPECT_EQ(files_below(out), files);
   ASSERT_FALSE(b.cached.empty());
   for (const auto& [id, c] : b.cached) EXPECT_TRUE(c) << id;
 }
 
 TEST_F(Incremental, DamagedEntriesAreAWarningAndFreshResults) {
   ASSERT_EQ(bake(project, out, {"--cache-dir", cache.string()}).run.code, 0);
-  const auto files = files_of(out);
+  const auto files = files_below(out);
   ASSERT_GT(damage(cache, "value"), 0u);
   ASSERT_EQ(damage(cache, "output"), 1u);
   const Bake b = bake(project, out, {"--cache-dir", cache.string()});
   ASSERT_EQ(b.run.code, 0) << b.run.err;
   EXPECT_NE(b.run.err.find("warning"), std::string::npos) << b.run.err;
-  EXPECT_EQ(files_of(out), files);
+  EXPECT_EQ(files_below(out), files);
   ASSERT_EQ(b.cached.size(), 6u);
   for (const auto& [id, c] : b.cached) EXPECT_FALSE(c) << id;
   // The bake stored good entries again.
@@ -230,11 +224,11 @@ TEST_F(Incremental, TwoBakesSharingOneCacheAtOnceBothSucceed) {
       run_command("(" + one + quote(a.string()) + cache_arg + " & p1=$!; " + one +
                   quote(b.string()) + cache_arg + " & p2=$!; wait $p1 && wait $p2)");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(files_of(a), files_of(b));
+  EXPECT_EQ(files_below(a), files_below(b));
   const Bake warm = bake(project, out, {"--cache-dir", cache.string()});
   ASSERT_EQ(warm.run.code, 0) << warm.run.err;
   for (const auto& [id, c] : warm.cached) EXPECT_TRUE(c) << id;
-  EXPECT_EQ(files_of(out), files_of(a));
+  EXPECT_EQ(files_below(out), files_below(a));
 }
 
 }  // namespace

@@ -25,6 +25,7 @@
 namespace {
 
 namespace fs = std::filesystem;
+using kiln::test::files_below;
 using kiln::test::kiln;
 using kiln::test::RunResult;
 using kiln::test::slurp;
@@ -33,15 +34,6 @@ using nlohmann::json;
 // A sample that bakes in well under a second, with meshes, textures and
 // materials: op results of every type go through the remote.
 const fs::path kProject = fs::path(KILN_SOURCE_DIR) / "assets/materials/materials.kiln.json";
-
-// Every file below `dir` by its relative path, with its bytes.
-std::map<std::string, std::string> tree(const fs::path& dir) {
-  std::map<std::string, std::string> out;
-  if (!fs::exists(dir)) return out;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) out[fs::relative(e.path(), dir).string()] = slurp(e.path());
-  return out;
-}
 
 struct Bake {
   RunResult run;
@@ -155,7 +147,7 @@ TEST_F(RemoteCacheNginx, ASecondMachineDownloadsEveryResultAndWritesTheSameBytes
   ASSERT_EQ(a.run.code, 0) << a.run.err;
   EXPECT_EQ(a.run.err.find("warning"), std::string::npos) << a.run.err;
   EXPECT_FALSE(ops_run(a).empty());
-  std::map<std::string, std::string> uploaded = tree(nginx.root() / "kiln/ci");
+  std::map<std::string, std::string> uploaded = files_below(nginx.root() / "kiln/ci");
   // Every local entry but the manifests went up: one /ac/ entry each.
   uint64_t shared = 0;
   for (const auto& [kind, usage] : kiln::LocalCache(tmp.path() / "a/cache").stats().kinds)
@@ -174,7 +166,7 @@ TEST_F(RemoteCacheNginx, ASecondMachineDownloadsEveryResultAndWritesTheSameBytes
   EXPECT_EQ(b.run.err.find("warning"), std::string::npos) << b.run.err;
   EXPECT_FALSE(b.report["ops"].empty());
   EXPECT_TRUE(ops_run(b).empty()) << b.report.dump(1);
-  EXPECT_EQ(tree(b.out), tree(a.out));
+  EXPECT_EQ(files_below(b.out), files_below(a.out));
 
   // Other preview options miss the outputs entry, but every op result is on
   // the remote: no op runs, and the pack is the same.
@@ -189,7 +181,7 @@ TEST_F(RemoteCacheNginx, ASecondMachineDownloadsEveryResultAndWritesTheSameBytes
   ASSERT_TRUE(c_kinds.count("export"));
   const size_t new_exports = c_kinds.at("export").entries;
   EXPECT_GT(new_exports, 0u);
-  EXPECT_EQ(tree(nginx.root() / "kiln/ci").size(), uploaded.size() + 2 + 2 * new_exports)
+  EXPECT_EQ(files_below(nginx.root() / "kiln/ci").size(), uploaded.size() + 2 + 2 * new_exports)
       << "only the new outputs and export entries and their blobs were uploaded";
 }
 
@@ -214,25 +206,25 @@ TEST_F(RemoteCacheNginx, ShardsOnTwoMachinesFillItForALastBakeOnAThird) {
   const json& pack = last.report["projects"][0]["pack"];
   EXPECT_GT(pack["chunks_cached"].get<int>(), 0) << pack.dump();
   EXPECT_EQ(pack["chunks_cached"], local.report["projects"][0]["pack"]["chunks_cached"]);
-  EXPECT_EQ(tree(last.out), tree(local.out));
+  EXPECT_EQ(files_below(last.out), files_below(local.out));
 }
 
 TEST_F(RemoteCacheNginx, ReadOnlyBakesReadButUploadNothing) {
   const std::string url = nginx.url("");
   Bake ro = bake(tmp.path() / "ro", {"--remote-cache", url, "--remote-cache-readonly"});
   ASSERT_EQ(ro.run.code, 0) << ro.run.err;
-  EXPECT_TRUE(tree(nginx.root()).empty()) << "a read-only bake uploaded";
+  EXPECT_TRUE(files_below(nginx.root()).empty()) << "a read-only bake uploaded";
 
   Bake a = bake(tmp.path() / "a", {"--remote-cache", url});
   ASSERT_EQ(a.run.code, 0) << a.run.err;
-  const std::map<std::string, std::string> uploaded = tree(nginx.root());
+  const std::map<std::string, std::string> uploaded = files_below(nginx.root());
   ASSERT_FALSE(uploaded.empty());
 
   Bake b =
       bake(tmp.path() / "b", {"--remote-cache", url, "--remote-cache-readonly", "--preview-draco"});
   ASSERT_EQ(b.run.code, 0) << b.run.err;
   EXPECT_TRUE(ops_run(b).empty()) << "read-only still reads";
-  EXPECT_EQ(tree(nginx.root()), uploaded) << "a read-only bake uploaded";
+  EXPECT_EQ(files_below(nginx.root()), uploaded) << "a read-only bake uploaded";
 }
 
 TEST_F(RemoteCacheNginx, CorruptedRemoteBlobsAreNeverUsed) {
@@ -251,7 +243,7 @@ TEST_F(RemoteCacheNginx, CorruptedRemoteBlobsAreNeverUsed) {
   EXPECT_NE(b.run.err.find("kiln: warning: remote cache"), std::string::npos) << b.run.err;
   EXPECT_NE(b.run.err.find("do not match their digest"), std::string::npos) << b.run.err;
   EXPECT_EQ(ops_run(b).size(), ops_run(a).size()) << "every op ran again";
-  EXPECT_EQ(tree(b.out), tree(a.out));
+  EXPECT_EQ(files_below(b.out), files_below(a.out));
 }
 
 // ---- servers that are down or broken
@@ -273,7 +265,7 @@ TEST_F(RemoteCacheFaults, NothingListeningCostsAWarningAndALocalBake) {
   EXPECT_NE(b.run.err.find("kiln: warning: remote cache " + url), std::string::npos) << b.run.err;
   EXPECT_NE(b.run.err.find("switched off for the rest of this run"), std::string::npos)
       << b.run.err;
-  EXPECT_EQ(tree(b.out), tree(reference.out));
+  EXPECT_EQ(files_below(b.out), files_below(reference.out));
 }
 
 TEST_F(RemoteCacheFaults, AServerAnsweringErrorsOrGarbageCostsAWarningAndALocalBake) {
@@ -292,7 +284,7 @@ TEST_F(RemoteCacheFaults, AServerAnsweringErrorsOrGarbageCostsAWarningAndALocalB
     thread.join();
     ASSERT_EQ(b.run.code, 0) << b.run.err;
     EXPECT_NE(b.run.err.find("kiln: warning: remote cache"), std::string::npos) << b.run.err;
-    EXPECT_EQ(tree(b.out), tree(reference.out)) << status;
+    EXPECT_EQ(files_below(b.out), files_below(reference.out)) << status;
     // The local cache still works: a second bake needs neither the remote nor any op.
     Bake again = bake(dir, {});
     ASSERT_EQ(again.run.code, 0) << again.run.err;

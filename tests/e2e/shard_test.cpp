@@ -15,6 +15,7 @@
 namespace {
 
 namespace fs = std::filesystem;
+using kiln::test::files_below;
 using kiln::test::kiln;
 using kiln::test::RunResult;
 using kiln::test::slurp;
@@ -37,13 +38,6 @@ constexpr const char* kProject = R"({
     {"name": "bricks", "texture": "bricks"}
   ]
 })";
-
-std::map<std::string, std::string> files_of(const fs::path& dir) {
-  std::map<std::string, std::string> out;
-  for (const auto& e : fs::directory_iterator(dir))
-    out[e.path().filename().string()] = slurp(e.path());
-  return out;
-}
 
 class Shards : public ::testing::Test {
  protected:
@@ -88,7 +82,7 @@ TEST_F(Shards, SharesCoverEveryExportOnceThenAWholeBakeRunsNothing) {
   ASSERT_FALSE(whole["ops"].empty());
   for (const json& op : whole["ops"]) EXPECT_TRUE(op["cached"].get<bool>()) << op.dump();
   bake("fresh", {"--no-cache"});
-  EXPECT_EQ(files_of(dir.path() / "whole"), files_of(dir.path() / "fresh"));
+  EXPECT_EQ(files_below(dir.path() / "whole"), files_below(dir.path() / "fresh"));
 }
 
 TEST_F(Shards, CostsFromEarlierReportsBalanceTheShares) {
