@@ -34,7 +34,7 @@ case "${1:-}" in
   build) build ;;
   bake)
     build
-    "$BUILD_DIR/kiln" bake assets/demo/demo.kiln.json -o out
+    "$BUILD_DIR/kiln" bake assets/demo/demo.kiln.json --root assets -o out
     ;;
   test)
     build

@@ -1,6 +1,6 @@
 # File formats. Nothing here knows about the graph or the operators.
 
-add_library(kiln_io STATIC io/atomic_file.cpp io/read_file.cpp)
+add_library(kiln_io STATIC io/atomic_file.cpp io/read_file.cpp io/read_scope.cpp)
 target_include_directories(kiln_io PUBLIC ${PROJECT_SOURCE_DIR})
 
 file(GLOB KILN_PROJECT_FORMAT_SOURCES CONFIGURE_DEPENDS project/*.cpp)

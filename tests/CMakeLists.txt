@@ -15,6 +15,7 @@ endforeach()
 
 # The set of files `kiln watch` watches is computed beside the command.
 target_sources(watched_files_test PRIVATE ${PROJECT_SOURCE_DIR}/baker/cli/watch.cpp
+  ${PROJECT_SOURCE_DIR}/baker/cli/input_options.cpp
   ${PROJECT_SOURCE_DIR}/baker/cli/stop_signals.cpp)
 target_link_libraries(watched_files_test PRIVATE CLI11::CLI11)
 
@@ -109,7 +110,8 @@ foreach(variant plain draco quantized)
     string(REPLACE ".kiln.json" "" name ${name})
     set(dir ${KILN_PREVIEWS}/${variant}/${name})
     add_test(NAME previews_bake_${variant}_${name}
-      COMMAND $<TARGET_FILE:kiln> bake ${project} -q -o ${dir} --report ${dir}/report.json ${flags}
+      COMMAND $<TARGET_FILE:kiln> bake ${project} --root ${PROJECT_SOURCE_DIR}/assets -q -o ${dir}
+        --report ${dir}/report.json ${flags}
         --cache-dir ${KILN_PREVIEWS}/cache)
     set_tests_properties(previews_bake_${variant}_${name} PROPERTIES
       FIXTURES_SETUP previews FIXTURES_REQUIRED previews_clean)

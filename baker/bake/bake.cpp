@@ -118,8 +118,9 @@ PreviewImages encode_preview_images(const std::vector<const Material*>& material
 
 }  // namespace
 
-bool check_project(const fs::path& path, Diagnostics& diags, Graph* graph) {
-  Project project = load_project(path, diags);
+bool check_project(const fs::path& path, const LoadOptions& load, Diagnostics& diags,
+                   Graph* graph) {
+  Project project = load_project(path, diags, load);
   if (diags.has_errors()) return false;
   Graph g = build_graph(project, Registry::global(), diags);
   if (diags.has_errors()) return false;
@@ -152,7 +153,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
   report.file = path;
   // Checked between the phases; the report then says why nothing was written.
   auto stop_requested = [&] { return report.cancelled = opts.cancel && opts.cancel->load(); };
-  Project project = load_project(path, diags);
+  Project project = load_project(path, diags, opts.load);
   report.project = project.name;
   if (diags.has_errors()) return report;
   Graph graph = build_graph(project, Registry::global(), diags);

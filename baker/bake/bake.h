@@ -35,6 +35,9 @@ struct BakeProgress {
 
 struct BakeOptions {
   std::filesystem::path out_dir = "out";
+  // The project root, folders opened for reading, and the caps
+  // (formats/io/limits.h); the root defaults to the project file's folder.
+  LoadOptions load;
   int threads = 0;  // 0: all cores
   // Called for every op start and finish (serialised).
   std::function<void(const BakeProgress&)> on_progress;
@@ -123,8 +126,8 @@ std::vector<size_t> bake_roots(const Graph& graph, const std::vector<bool>* want
 
 // Reads and checks a project without running anything. Returns whether it
 // had no errors; `graph` is filled when it did not.
-bool check_project(const std::filesystem::path& project, Diagnostics& diags,
-                   Graph* graph = nullptr);
+bool check_project(const std::filesystem::path& project, const LoadOptions& load,
+                   Diagnostics& diags, Graph* graph = nullptr);
 
 // Bakes one project into opts.out_dir: `<name>.kpack`, one `<export>.glb` per
 // mesh export, `<name>.scene.glb` with every mesh export when there is one,

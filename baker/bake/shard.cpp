@@ -97,12 +97,13 @@ std::vector<ShardUnit> shard_units(const std::vector<ShardUnit>& units, ShardSpe
 }
 
 std::vector<std::vector<size_t>> plan_shard(const std::vector<std::filesystem::path>& projects,
-                                            ShardSpec shard, const OpCosts& costs) {
+                                            const LoadOptions& load, ShardSpec shard,
+                                            const OpCosts& costs) {
   const double unknown = unknown_op_cost(costs);
   std::vector<ShardUnit> units;
   for (size_t p = 0; p < projects.size(); ++p) {
     Diagnostics diags;
-    Project project = load_project(projects[p], diags);
+    Project project = load_project(projects[p], diags, load);
     if (diags.has_errors()) continue;
     Graph graph = build_graph(project, Registry::global(), diags);
     if (diags.has_errors()) continue;

@@ -62,6 +62,7 @@ std::vector<ShardUnit> shard_units(const std::vector<ShardUnit>& units, ShardSpe
 // export_cost. A project that does not load or check gets none here (its
 // bake then reports why).
 std::vector<std::vector<size_t>> plan_shard(const std::vector<std::filesystem::path>& projects,
-                                            ShardSpec shard, const OpCosts& costs);
+                                            const LoadOptions& load, ShardSpec shard,
+                                            const OpCosts& costs);
 
 }  // namespace kiln

@@ -18,7 +18,7 @@ namespace kiln {
 int run_explain(const ExplainArgs& a) {
   Diagnostics diags;
   Graph graph;
-  const bool ok = check_project(a.project, diags, &graph);
+  const bool ok = check_project(a.project, load_options(a.input), diags, &graph);
   diags.sort();
   for (const Diagnostic& d : diags.all()) fmt::print(stderr, "{}\n", d.format());
   if (!ok) return 1;

@@ -2,6 +2,8 @@
 // loaded from the cache or run, and why it would run.
 #pragma once
 
+#include "baker/cli/input_options.h"
+
 #include <string>
 
 namespace kiln {
@@ -10,6 +12,7 @@ struct ExplainArgs {
   std::string project;
   std::string cache_dir;  // empty: default_cache_dir()
   bool json = false;
+  InputArgs input;
 };
 
 // Prints the explanation to stdout (diagnostics to stderr); returns the exit

@@ -17,6 +17,7 @@
 #include "baker/cache/result_store.h"
 #include "baker/cli/cache_command.h"
 #include "baker/cli/explain.h"
+#include "baker/cli/input_options.h"
 #include "baker/cli/inspect.h"
 #include "baker/cli/progress.h"
 #include "baker/cli/stop_signals.h"
@@ -42,11 +43,12 @@ void print_diagnostics(const Diagnostics& d) {
   for (const Diagnostic& x : d.all()) fmt::print(stderr, "{}\n", x.format());
 }
 
-int run_check(const std::vector<std::string>& projects) {
+int run_check(const std::vector<std::string>& projects, const InputArgs& input) {
   bool ok = true;
+  const LoadOptions load = load_options(input);
   for (const std::string& p : projects) {
     Diagnostics d;
-    bool good = check_project(p, d);
+    bool good = check_project(p, load, d);
     d.sort();
     print_diagnostics(d);
     fmt::print(stderr, "{}: {} ({} error{}, {} warning{})\n", p, good ? "ok" : "failed",
@@ -73,6 +75,7 @@ struct BakeArgs {
   std::vector<std::string> shard_costs;  // earlier --report files
   std::string remote_cache;              // empty: none
   bool remote_cache_readonly = false;
+  InputArgs input;
 };
 
 const char* signal_name(int sig) {
@@ -105,7 +108,8 @@ int run_bake(const BakeArgs& a) {
       fmt::print(stderr, "kiln: error: --shard-costs {}\n", e.what());
       return kExitFailed;
     }
-    shard_plan = plan_shard({a.projects.begin(), a.projects.end()}, *shard, costs);
+    shard_plan =
+        plan_shard({a.projects.begin(), a.projects.end()}, load_options(a.input), *shard, costs);
   }
   // One cache for every project of the run; its warnings (damaged entries,
   // an unwritable directory) never fail the bake.
@@ -139,6 +143,7 @@ int run_bake(const BakeArgs& a) {
     const std::string& p = a.projects[pi];
     if (stop.requested()) break;
     BakeOptions o;
+    o.load = load_options(a.input);
     if (shard) o.shard_exports = shard_plan[pi];
     o.out_dir = a.out_dir;
     o.threads = a.threads;
@@ -287,6 +292,7 @@ int main(int argc, char** argv) {
       ->add_flag("--remote-cache-readonly", bake.remote_cache_readonly,
                  "Only read from --remote-cache; never upload")
       ->needs(remote_cache);
+  add_input_options(bake_cmd, bake.input);
 
   WatchArgs watch;
   CLI::App* watch_cmd = add_watch_command(app, watch);
@@ -295,6 +301,8 @@ int main(int argc, char** argv) {
   CLI::App* check_cmd =
       app.add_subcommand("check", "Validate projects without baking; list every error");
   check_cmd->add_option("projects", check_projects, "Project files")->required();
+  InputArgs check_input;
+  add_input_options(check_cmd, check_input);
 
   bool ops_json = false, ops_md = false;
   CLI::App* ops_cmd = app.add_subcommand("ops", "Print the operator reference");
@@ -328,6 +336,7 @@ int main(int argc, char** argv) {
   explain_cmd->add_option("--cache-dir", explain.cache_dir,
                           "Result cache directory (default: as kiln bake)");
   explain_cmd->add_flag("--json", explain.json, "As JSON");
+  add_input_options(explain_cmd, explain.input);
 
   CacheArgs cache;
   CLI::App* cache_cmd = add_cache_command(app, cache);
@@ -342,7 +351,7 @@ int main(int argc, char** argv) {
   try {
     if (*bake_cmd) return run_bake(bake);
     if (*watch_cmd) return run_watch(watch);
-    if (*check_cmd) return run_check(check_projects);
+    if (*check_cmd) return run_check(check_projects, check_input);
     if (*ops_cmd) return run_ops(ops_json, ops_md);
     if (*schema_cmd) {
       std::cout << project_schema(Registry::global()).dump(2) << "\n";

@@ -190,8 +190,8 @@ class Watcher {
   // brings another one.
   void bake(DirWatcher& dirs, const std::atomic<bool>& cancel) {
     Diagnostics load_diags;  // the bake reports the same problems
-    const std::vector<fs::path> files =
-        watched_files(load_project(a_.project, load_diags), Registry::global());
+    const std::vector<fs::path> files = watched_files(
+        load_project(a_.project, load_diags, load_options(a_.input)), Registry::global());
     const size_t watched = dirs.set(files);
     size_t missing = 0;
     for (const fs::path& f : files) {
@@ -202,6 +202,7 @@ class Watcher {
     BakeOptions o;
     o.out_dir = a_.out_dir;
     o.threads = a_.threads;
+    o.load = load_options(a_.input);
     o.gltf_files = a_.gltf;
     o.preview.draco = a_.preview_draco;
     o.preview.quantize = a_.preview_quantize;
@@ -273,9 +274,12 @@ std::vector<fs::path> watched_files(const Project& project, const Registry& regi
     for (const ParamSpec& ps : spec->params) {
       if (ps.type != ParamType::File) continue;
       const nlohmann::json& v = op.params.contains(ps.name) ? op.params[ps.name] : ps.default_value;
-      if (v.is_string())
-        files.push_back(
-            resolve_param_file(project.doc_dirs[op.doc], v.get<std::string>()).lexically_normal());
+      if (!v.is_string()) continue;
+      // A file the scope refuses is an error of the bake, not a file to watch.
+      try {
+        files.push_back(project.scope.resolve(project.doc_dirs[op.doc], v.get<std::string>()));
+      } catch (const PathError&) {
+      }
     }
   }
   std::sort(files.begin(), files.end());
@@ -301,6 +305,7 @@ CLI::App* add_watch_command(CLI::App& app, WatchArgs& a) {
                 "Compute every op on every bake; neither read nor fill the result cache");
   cmd->add_option("--cache-dir", a.cache_dir,
                   "Result cache directory (default: as kiln bake); unused with --no-cache");
+  add_input_options(cmd, a.input);
   return cmd;
 }
 

@@ -3,6 +3,8 @@
 // `kiln bake` (docs/watch.md).
 #pragma once
 
+#include "baker/cli/input_options.h"
+
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -24,6 +26,7 @@ struct WatchArgs {
   bool preview_quantize = false;
   std::string cache_dir;  // empty: default_cache_dir()
   bool no_cache = false;
+  InputArgs input;
 };
 
 // The files a bake of `project` reads, absolute, sorted and unique: every

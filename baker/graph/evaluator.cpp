@@ -187,7 +187,7 @@ class Run {
         // Long cores check it in their loops (baker/graph/cancel.h).
         ScopedCancelFlag current_cancel(opts_.cancel);
         Inputs inputs(g_, slots_, n, std::move(in));
-        OpContext ctx(node.params, inputs, node.dir, node.id);
+        OpContext ctx(node.params, inputs, node.dir, node.id, g_.scope, g_.limits, node.files);
         out = node.spec->run(ctx);
         bool present = std::visit([](const auto& p) { return p != nullptr; }, out);
         if (!present || value_type(out) != node.spec->output)

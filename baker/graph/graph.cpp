@@ -189,6 +189,8 @@ class GraphBuilder {
     // Exports mark what is used; then order what the graph holds.
     std::vector<ResolvedExport> exports = resolve_exports();
     Graph g;
+    g.scope = p_.scope;
+    g.limits = p_.limits;
     if (!order_nodes(g)) return g;
     remap_exports(g, exports);
     warn_unused();
@@ -202,7 +204,8 @@ class GraphBuilder {
     json params;
     std::vector<size_t> inputs;  // op indices
     std::vector<std::string> input_names;
-    std::vector<std::string> input_ptrs;  // where each link is written
+    std::vector<std::string> input_ptrs;    // where each link is written
+    std::map<std::string, fs::path> files;  // resolved file parameters
     bool ok = false;
   };
 
@@ -264,19 +267,38 @@ class GraphBuilder {
         continue;
       }
       if (ps.type == ParamType::File) {
-        fs::path f = value.get<std::string>();
-        fs::path full = f.is_absolute() ? f : p_.doc_dirs[op.doc] / f;
+        const std::string written = value.get<std::string>();
+        const std::string ptr = json_pointer_append(op.pointer + "/params", ps.name);
+        fs::path full;
+        try {
+          full = resolve_file_param(ps, op, written);
+        } catch (const PathError& e) {
+          d_.error(doc(op), ptr, op.id,
+                   fmt::format("parameter '{}': file \"{}\": {}", ps.name, written, e.what()));
+          ok = false;
+          continue;
+        }
         std::error_code ec;
         if (!fs::is_regular_file(full, ec)) {
-          d_.error(doc(op), json_pointer_append(op.pointer + "/params", ps.name), op.id,
-                   fmt::format("parameter '{}': file \"{}\" {}", ps.name, f.string(),
+          d_.error(doc(op), ptr, op.id,
+                   fmt::format("parameter '{}': file \"{}\" {}", ps.name, written,
                                fs::exists(full, ec) ? "is not a regular file" : "does not exist"));
           ok = false;
         }
+        pend.files[ps.name] = full;
       }
       pend.params[ps.name] = value;
     }
     return ok;
+  }
+
+  // A file parameter's file. A default that is an absolute path names a file
+  // kiln itself relies on (texture.text's DejaVu font), read wherever it is;
+  // everything a project writes goes through the project's ReadScope.
+  fs::path resolve_file_param(const ParamSpec& ps, const OpDecl& op,
+                              const std::string& written) const {
+    if (ps.default_value == written && fs::path(written).is_absolute()) return written;
+    return p_.scope.resolve(p_.doc_dirs[op.doc], written);
   }
 
   std::string input_list(const OpSpec& spec) const {
@@ -492,6 +514,7 @@ class GraphBuilder {
       for (size_t in : pend.inputs) n.inputs.push_back(order_index_[in]);
       n.input_names = pend.input_names;
       n.dir = p_.doc_dirs[op.doc];
+      n.files = std::move(pend.files);
       n.doc = op.doc;
       n.pointer = op.pointer;
     }
@@ -532,7 +555,8 @@ class GraphBuilder {
       // A file parameter's content matters, not just its name.
       for (const ParamSpec& ps : n.spec->params) {
         if (ps.type != ParamType::File) continue;
-        h.add_file(resolve_param_file(n.dir, n.params[ps.name].get<std::string>()).string());
+        auto f = n.files.find(ps.name);
+        if (f != n.files.end()) h.add_file(f->second.string());
       }
       for (size_t k = 0; k < n.inputs.size(); ++k) {
         h.add(n.input_names[k]);

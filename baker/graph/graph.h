@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -25,9 +26,12 @@ struct GraphNode {
   std::vector<size_t> inputs;            // producer node per input, in declared order
   std::vector<std::string> input_names;  // declared input name per entry of `inputs`
   std::filesystem::path dir;             // directory of the declaring file (relative paths)
-  size_t doc = 0;                        // Project::docs index, for messages
-  std::string pointer;                   // "/ops/3"
-  Hash128 hash;                          // XXH3-128 of op name, version, params, input hashes
+  // Each file parameter's file, resolved through the project's ReadScope
+  // (absolute, links followed), by parameter name.
+  std::map<std::string, std::filesystem::path> files;
+  size_t doc = 0;       // Project::docs index, for messages
+  std::string pointer;  // "/ops/3"
+  Hash128 hash;         // XXH3-128 of op name, version, params, input hashes
 };
 
 struct ResolvedExport {
@@ -39,6 +43,8 @@ struct ResolvedExport {
 struct Graph {
   std::vector<GraphNode> nodes;  // topological order: inputs before consumers
   std::vector<ResolvedExport> exports;
+  ReadScope scope;  // the project's, for files the ops find inside files (glTF buffers)
+  Limits limits;    // the project's caps, for the ops and the evaluator
 };
 
 // Checks `project` against `registry` and builds its graph. Reports every

@@ -1,6 +1,7 @@
 #include "baker/ops/op_context.h"
 
 #include "baker/ops/registry.h"
+#include "formats/io/read_file.h"
 
 namespace kiln {
 
@@ -20,7 +21,13 @@ glm::vec4 OpContext::param_color(const char* name) const {
 }
 
 std::filesystem::path OpContext::param_file(const char* name) const {
-  return resolve_param_file(dir_, params_.at(name).get<std::string>());
+  if (auto it = files_.find(name); it != files_.end()) return it->second;
+  const std::string written = params_.at(name).get<std::string>();
+  try {
+    return scope_.resolve(dir_, written);
+  } catch (const PathError& e) {
+    throw OpError(name, "file " + in_quotes(written) + ": " + e.what());
+  }
 }
 
 void OpContext::log(std::string message, std::string param) {

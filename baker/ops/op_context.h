@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -17,6 +18,8 @@
 
 #include "baker/graph/hash.h"
 #include "baker/graph/value.h"
+#include "formats/io/limits.h"
+#include "formats/io/read_scope.h"
 
 namespace kiln {
 
@@ -61,11 +64,25 @@ class InputSource {
 
 class OpContext {
  public:
+  // `files` holds the file parameters build_graph resolved; others are
+  // resolved through `scope` when asked for. `scope` and `limits` must
+  // outlive the context.
   OpContext(const nlohmann::json& params, InputSource& inputs, std::filesystem::path project_dir,
-            std::string op_id)
-      : params_(params), inputs_(inputs), dir_(std::move(project_dir)), id_(std::move(op_id)) {}
+            std::string op_id, const ReadScope& scope, const Limits& limits,
+            std::map<std::string, std::filesystem::path> files = {})
+      : params_(params),
+        inputs_(inputs),
+        dir_(std::move(project_dir)),
+        id_(std::move(op_id)),
+        scope_(scope),
+        limits_(limits),
+        files_(std::move(files)) {}
 
   const std::string& op_id() const { return id_; }
+  // Where files named inside files may come from (a glTF's buffers), and the
+  // caps on what the op may make (SECURITY.md).
+  const ReadScope& scope() const { return scope_; }
+  const Limits& limits() const { return limits_; }
 
   int param_int(const char* name) const { return params_.at(name).get<int>(); }
   float param_float(const char* name) const { return params_.at(name).get<float>(); }
@@ -74,7 +91,9 @@ class OpContext {
   glm::vec2 param_vec2(const char* name) const;
   glm::vec3 param_vec3(const char* name) const;
   glm::vec4 param_color(const char* name) const;
-  // Resolved against the directory of the project file that declared the op.
+  // Resolved against the directory of the project file that declared the
+  // op, through scope(): absolute, links followed. Throws OpError naming the
+  // parameter when the scope refuses it.
   std::filesystem::path param_file(const char* name) const;
 
   // Inputs in the order the op declared them (variadic ones expanded in place).
@@ -131,6 +150,9 @@ class OpContext {
   InputSource& inputs_;
   std::filesystem::path dir_;
   std::string id_;
+  const ReadScope& scope_;
+  const Limits& limits_;
+  std::map<std::string, std::filesystem::path> files_;
   std::vector<OpLogLine> log_;
 };
 

@@ -68,12 +68,6 @@ ParamSpec ParamSpec::Path(std::string name, std::string def, std::string doc) {
   return {std::move(name), ParamType::File, std::move(def), {}, {}, {}, std::move(doc)};
 }
 
-std::filesystem::path resolve_param_file(const std::filesystem::path& dir,
-                                         const std::string& value) {
-  std::filesystem::path p = value;
-  return p.is_absolute() ? p : dir / p;
-}
-
 const ParamSpec* OpSpec::find_param(std::string_view n) const {
   for (const ParamSpec& p : params)
     if (p.name == n) return &p;

@@ -46,11 +46,6 @@ struct ParamSpec {
   static ParamSpec Path(std::string name, std::string def, std::string doc);
 };
 
-// The file a File parameter names: `value` itself when absolute, else `value`
-// relative to `dir`, the directory of the project file that declares the op.
-std::filesystem::path resolve_param_file(const std::filesystem::path& dir,
-                                         const std::string& value);
-
 struct InputSpec {
   std::string name;
   ValueType type = ValueType::texture;

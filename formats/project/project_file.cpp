@@ -1,6 +1,7 @@
 #include "formats/project/project_file.h"
 
 #include <algorithm>
+#include <cctype>
 #include <set>
 #include <unordered_map>
 
@@ -13,14 +14,31 @@ namespace kiln {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+namespace {
+
+// CON, PRN, AUX, NUL, COM1-9 and LPT1-9 name devices on Windows whatever
+// their extension ("nul.glb" too), so outputs never take them: packs and
+// previews get copied to Windows machines.
+bool is_windows_device_name(std::string_view name) {
+  std::string stem(name.substr(0, name.find('.')));
+  for (char& c : stem) c = char(std::toupper(static_cast<unsigned char>(c)));
+  if (stem == "CON" || stem == "PRN" || stem == "AUX" || stem == "NUL") return true;
+  return stem.size() == 4 && (stem.starts_with("COM") || stem.starts_with("LPT")) &&
+         stem[3] >= '1' && stem[3] <= '9';
+}
+
+}  // namespace
+
 bool is_valid_output_name(std::string_view name) {
-  if (name.empty() || name.size() > kMaxOutputName || name == "." || name == "..") return false;
+  if (name.empty() || name.size() > kMaxOutputName) return false;
+  // No hidden files, no "." or "..", and no trailing dot (which Windows drops).
+  if (name.front() == '.' || name.back() == '.') return false;
   for (char c : name) {
     bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
               c == '_' || c == '-' || c == '.';
     if (!ok) return false;
   }
-  return true;
+  return !is_windows_device_name(name);
 }
 
 bool is_valid_op_id(std::string_view id) {
@@ -72,25 +90,31 @@ std::string found_text(const json& v) {
 
 std::string output_name_error(const std::string& name) {
   return fmt::format(
-      "expected 1 to {} letters, digits, '_', '-' or '.' (it becomes a file name), found \"{}\"",
+      "expected 1 to {} letters, digits, '_', '-' or '.', not starting or ending with '.' and "
+      "not a reserved device name such as CON or NUL (it becomes a file name), found \"{}\"",
       kMaxOutputName, name);
 }
 
 class Loader {
  public:
-  Loader(Project& project, Diagnostics& diags) : p_(project), d_(diags) {}
+  Loader(Project& project, Diagnostics& diags, const LoadOptions& options)
+      : p_(project), d_(diags), limits_(options.limits), options_(options) {
+    p_.limits = options.limits;
+  }
 
   void load_root_text(std::string_view text, const std::string& file) {
     p_.file = file;
-    fs::path abs = fs::absolute(file).lexically_normal();
+    const fs::path abs = start_scope(file);
     p_.sources.push_back(abs);
+    if (!root_in_scope(abs, file)) return;
     add_doc(text, file, abs, /*root=*/true);
   }
 
   void load_root_file(const fs::path& path) {
     p_.file = path;
-    const fs::path abs = fs::absolute(path).lexically_normal();
+    const fs::path abs = start_scope(path);
     p_.sources.push_back(abs);
+    if (!root_in_scope(abs, path.string())) return;
     std::string text;
     if (!read_text(path, path.string(), text)) return;
     add_doc(text, path.string(), abs, true);
@@ -99,9 +123,30 @@ class Loader {
  private:
   Project& p_;
   Diagnostics& d_;
+  const Limits& limits_;
+  const LoadOptions& options_;
   std::set<fs::path> seen_;      // every file loaded (diamond includes load once)
   std::vector<fs::path> stack_;  // the include chain being loaded (for cycles)
   std::unordered_map<std::string, std::pair<size_t, std::string>> id_where_;
+
+  // Sets up the project's scope (the root defaults to the top file's folder)
+  // and returns the top file's absolute path with links followed.
+  fs::path start_scope(const fs::path& top) {
+    std::error_code ec;
+    fs::path abs = fs::weakly_canonical(fs::absolute(top, ec), ec);
+    if (ec) abs = fs::absolute(top, ec).lexically_normal();
+    p_.scope =
+        ReadScope(options_.root.empty() ? abs.parent_path() : options_.root, options_.allowed);
+    return abs;
+  }
+
+  bool root_in_scope(const fs::path& abs, const std::string& shown) {
+    if (p_.scope.admits(abs)) return true;
+    d_.file_error(shown, fmt::format("the project file lies outside the project root \"{}\" "
+                                     "(--root)",
+                                     p_.scope.root().string()));
+    return false;
+  }
 
   bool read_text(const fs::path& path, const std::string& shown, std::string& text) {
     try {
@@ -218,7 +263,13 @@ class Loader {
         d_.error(doc(di), ptr, "", "expected an include path, found an empty string");
         continue;
       }
-      fs::path target = (p_.doc_dirs[di] / rel).lexically_normal();
+      fs::path target;
+      try {
+        target = p_.scope.resolve(p_.doc_dirs[di], rel);
+      } catch (const PathError& e) {
+        d_.error(doc(di), ptr, "", fmt::format("cannot include \"{}\": {}", rel, e.what()));
+        continue;
+      }
       auto in_stack = std::find(stack_.begin(), stack_.end(), target);
       if (in_stack != stack_.end()) {
         std::string chain;
@@ -229,8 +280,11 @@ class Loader {
         continue;
       }
       if (seen_.count(target)) continue;  // already merged through another include
-      if (stack_.size() >= kMaxIncludeDepth) {
-        d_.error(doc(di), ptr, "", fmt::format("includes nested deeper than {}", kMaxIncludeDepth));
+      // The root is depth 0, so the include read here is at depth stack_.size().
+      if (stack_.size() > limits_.max_include_depth) {
+        d_.error(doc(di), ptr, "",
+                 fmt::format("includes nested deeper than {} (--max-include-depth)",
+                             limits_.max_include_depth));
         continue;
       }
       std::string shown = (fs::path(doc(di).file).parent_path() / rel).lexically_normal().string();
@@ -254,9 +308,9 @@ class Loader {
       return;
     }
     for (size_t i = 0; i < ops.size(); ++i) {
-      if (p_.ops.size() >= kMaxOps) {
+      if (p_.ops.size() >= limits_.max_ops) {
         d_.error(doc(di), json_pointer_append("/ops", i), "",
-                 fmt::format("more than {} ops in one project", kMaxOps));
+                 fmt::format("more than {} ops in one project (--max-ops)", limits_.max_ops));
         return;
       }
       read_op(di, ops[i], json_pointer_append("/ops", i));
@@ -434,15 +488,17 @@ class Loader {
 
 }  // namespace
 
-Project load_project(const std::filesystem::path& path, Diagnostics& diags) {
+Project load_project(const std::filesystem::path& path, Diagnostics& diags,
+                     const LoadOptions& options) {
   Project p;
-  Loader(p, diags).load_root_file(path);
+  Loader(p, diags, options).load_root_file(path);
   return p;
 }
 
-Project load_project_text(std::string_view text, const std::string& file, Diagnostics& diags) {
+Project load_project_text(std::string_view text, const std::string& file, Diagnostics& diags,
+                          const LoadOptions& options) {
   Project p;
-  Loader(p, diags).load_root_text(text, file);
+  Loader(p, diags, options).load_root_text(text, file);
   return p;
 }
 

@@ -10,15 +10,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "formats/io/limits.h"
+#include "formats/io/read_scope.h"
 #include "formats/project/diagnostics.h"
 #include "formats/project/json_source.h"
 
 namespace kiln {
 
 inline constexpr int kProjectFormatVersion = 1;
-inline constexpr size_t kMaxIncludeDepth = 32;
 inline constexpr size_t kMaxProjectFiles = 256;
-inline constexpr size_t kMaxOps = 100000;
 // Project and export names become file and pack chunk names; this keeps the
 // longest chunk name ("geo/<export>/<n>") within the pack's 64-byte field.
 inline constexpr size_t kMaxOutputName = 48;
@@ -56,6 +56,17 @@ struct ExportDecl {
   std::string pointer;  // "/exports/0"
 };
 
+// Where a project may read from and how much it may ask for.
+struct LoadOptions {
+  // The folder every file the project names must lie in; empty: the folder
+  // of the top project file.
+  std::filesystem::path root;
+  // Further folders opened for reading (`--allow-path`); absolute paths are
+  // read only inside these.
+  std::vector<std::filesystem::path> allowed;
+  Limits limits;
+};
+
 struct Project {
   std::string name;
   std::filesystem::path file;  // the root project file as given
@@ -68,21 +79,30 @@ struct Project {
   // Every project file reading went to, absolute: the root and each include
   // reached, also those missing or unparsable (what `kiln watch` watches).
   std::vector<std::filesystem::path> sources;
+  // What the project may read and demand (from LoadOptions); ops resolve
+  // their file parameters through `scope`.
+  ReadScope scope;
+  Limits limits;
 
   const JsonDocument& doc_of(const OpDecl& op) const { return *docs[op.doc]; }
 };
 
 // Reads `path` and everything it includes, checking the file structure
-// (known keys, value types, unique op ids, include cycles). Every problem is
-// added to `diags`; the returned project holds what could be read.
-Project load_project(const std::filesystem::path& path, Diagnostics& diags);
+// (known keys, value types, unique op ids, include cycles, includes inside
+// the scope, the include depth and op count of `options.limits`). Every
+// problem is added to `diags`; the returned project holds what could be read.
+Project load_project(const std::filesystem::path& path, Diagnostics& diags,
+                     const LoadOptions& options = {});
 
 // Same, from text in memory (`file` names it in messages; includes are read
 // relative to its directory). Used by tests and the fuzzer.
-Project load_project_text(std::string_view text, const std::string& file, Diagnostics& diags);
+Project load_project_text(std::string_view text, const std::string& file, Diagnostics& diags,
+                          const LoadOptions& options = {});
 
 // Whether `name` is usable as a project or export name (it becomes a file
-// name): 1 to kMaxOutputName letters, digits, '_', '-' or '.'.
+// name): 1 to kMaxOutputName letters, digits, '_', '-' or '.', neither
+// starting nor ending with '.', and no device name that Windows reserves
+// (CON, NUL, COM1, ... with or without an extension).
 bool is_valid_output_name(std::string_view name);
 
 // Whether `id` is a valid op id: a letter or '_' then letters, digits, '_', '-', '.'.

@@ -78,6 +78,7 @@ double bake_all(const fs::path& out, const fs::path& cache, int threads,
   for (const fs::path& p : samples().projects) {
     kiln::BakeOptions o;
     o.out_dir = out / p.stem();
+    o.load.root = samples().dir.path() / "assets";  // the samples share assets/lib
     o.threads = threads;
     o.cache = results.get();
     o.store = store.get();

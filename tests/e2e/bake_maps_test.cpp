@@ -16,6 +16,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using kiln::test::kiln;
+using kiln::test::kSamples;
 using kiln::test::RunResult;
 using kiln::test::slurp;
 using nlohmann::json;
@@ -46,8 +47,8 @@ double mean_grey(const kiln::Texture& t) {
 
 TEST(BakeMaps, TheSampleBakesEveryMapWithoutUnreachedTexels) {
   kiln::test::TempDir out;
-  RunResult r = kiln({"bake", kBakes.string(), "-o", out.path().string(), "--report",
-                      (out.path() / "report.json").string()});
+  RunResult r = kiln({"bake", kBakes.string(), "--root", kSamples, "-o", out.path().string(),
+                      "--report", (out.path() / "report.json").string()});
   ASSERT_EQ(r.code, 0) << r.err;
   // Every ray found the high mesh: no warning.
   EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
@@ -77,8 +78,14 @@ TEST(BakeMaps, TheSampleBakesEveryMapWithoutUnreachedTexels) {
 
 TEST(BakeMaps, TheSampleBakesToTheSameBytesOnOneThreadAndOnMany) {
   kiln::test::TempDir one, many;
-  ASSERT_EQ(kiln({"bake", kBakes.string(), "-o", one.path().string(), "-j", "1"}).code, 0);
-  ASSERT_EQ(kiln({"bake", kBakes.string(), "-o", many.path().string(), "-j", "4"}).code, 0);
+  ASSERT_EQ(
+      kiln({"bake", kBakes.string(), "--root", kSamples, "-o", one.path().string(), "-j", "1"})
+          .code,
+      0);
+  ASSERT_EQ(
+      kiln({"bake", kBakes.string(), "--root", kSamples, "-o", many.path().string(), "-j", "4"})
+          .code,
+      0);
   for (const char* name : {"bakes.kpack", "map_normal.png", "map_ao.png", "map_thickness.png",
                            "map_bent_normal.png", "baked_low.glb"})
     EXPECT_EQ(slurp(one.path() / name), slurp(many.path() / name)) << name;

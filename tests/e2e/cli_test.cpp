@@ -20,6 +20,7 @@ using nlohmann::json;
 
 using kiln::test::files_in;
 using kiln::test::kiln;
+using kiln::test::kSamples;
 using kiln::test::quote;
 using kiln::test::run_command;
 using kiln::test::RunResult;
@@ -69,7 +70,7 @@ TEST(Cli, BakesEveryProjectUnderAssetsIntoValidFiles) {
 
 TEST(Cli, DemoBakeWritesPackPreviewsAndPngs) {
   kiln::test::TempDir out;
-  RunResult r = kiln({"bake", kDemo.string(), "-o", out.path().string()});
+  RunResult r = kiln({"bake", kDemo.string(), "--root", kSamples, "-o", out.path().string()});
   ASSERT_EQ(r.code, 0) << r.err;
   std::vector<std::string> names;
   for (const fs::path& f : files_in(out.path())) names.push_back(f.filename().string());
@@ -103,8 +104,12 @@ const fs::path kMeshes = fs::path(KILN_SOURCE_DIR) / "assets/meshes/meshes.kiln.
 
 TEST(Cli, MeshSampleIsByteIdenticalAcrossThreadCounts) {
   kiln::test::TempDir a, b;
-  ASSERT_EQ(kiln({"bake", kMeshes.string(), "-o", a.path().string(), "-j", "1"}).code, 0);
-  ASSERT_EQ(kiln({"bake", kMeshes.string(), "-o", b.path().string(), "-j", "2"}).code, 0);
+  ASSERT_EQ(
+      kiln({"bake", kMeshes.string(), "--root", kSamples, "-o", a.path().string(), "-j", "1"}).code,
+      0);
+  ASSERT_EQ(
+      kiln({"bake", kMeshes.string(), "--root", kSamples, "-o", b.path().string(), "-j", "2"}).code,
+      0);
   auto fa = files_in(a.path());
   ASSERT_GE(fa.size(), 10u);
   for (const fs::path& f : fa)
@@ -126,11 +131,13 @@ TEST(Cli, MeshSampleUsesEveryMeshOp) {
 
 TEST(Cli, VerboseListsEveryOpOnItsOwnLine) {
   kiln::test::TempDir out;
-  RunResult r = kiln({"bake", kDemo.string(), "-o", out.path().string(), "--verbose"});
+  RunResult r =
+      kiln({"bake", kDemo.string(), "--root", kSamples, "-o", out.path().string(), "--verbose"});
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* id : {"ball", "plinth", "stone_noise", "stone_soft", "lava"})
     EXPECT_NE(r.err.find(std::string("] ") + id + " ("), std::string::npos) << id << "\n" << r.err;
-  RunResult q = kiln({"bake", kDemo.string(), "-o", out.path().string(), "--quiet"});
+  RunResult q =
+      kiln({"bake", kDemo.string(), "--root", kSamples, "-o", out.path().string(), "--quiet"});
   ASSERT_EQ(q.code, 0);
   EXPECT_EQ(q.err, "");
 }
@@ -138,8 +145,10 @@ TEST(Cli, VerboseListsEveryOpOnItsOwnLine) {
 TEST(Cli, ReportHasOpsExportsAndMemory) {
   kiln::test::TempDir out;
   fs::path rep = out.path() / "r.json";
-  ASSERT_EQ(
-      kiln({"bake", kDemo.string(), "-o", out.path().string(), "--report", rep.string()}).code, 0);
+  ASSERT_EQ(kiln({"bake", kDemo.string(), "--root", kSamples, "-o", out.path().string(), "--report",
+                  rep.string()})
+                .code,
+            0);
   json j = json::parse(slurp(rep));
   ASSERT_TRUE(j["ops"].is_array());
   EXPECT_EQ(j["ops"].size(), 9u);
@@ -204,7 +213,7 @@ TEST(Cli, CheckListsEveryErrorAndExitsOne) {
   EXPECT_EQ(errors, 2) << r.err;
   EXPECT_NE(r.err.find("did you mean 'texture.perlin'?"), std::string::npos);
   EXPECT_NE(r.err.find("did you mean 'n'?"), std::string::npos);
-  EXPECT_EQ(kiln({"check", kDemo.string()}).code, 0);
+  EXPECT_EQ(kiln({"check", kDemo.string(), "--root", kSamples}).code, 0);
 }
 
 TEST(Cli, MissingProjectIsAnErrorNotACrash) {
@@ -218,8 +227,8 @@ TEST(Cli, MissingProjectIsAnErrorNotACrash) {
 TEST(Cli, UsageErrorsExitTwo) {
   EXPECT_EQ(kiln({}).code, 2);
   EXPECT_EQ(kiln({"bake"}).code, 2);
-  EXPECT_EQ(kiln({"bake", kDemo.string(), "--no-such-flag"}).code, 2);
-  EXPECT_EQ(kiln({"bake", kDemo.string(), "-j", "0"}).code, 2);
+  EXPECT_EQ(kiln({"bake", kDemo.string(), "--root", kSamples, "--no-such-flag"}).code, 2);
+  EXPECT_EQ(kiln({"bake", kDemo.string(), "--root", kSamples, "-j", "0"}).code, 2);
   EXPECT_EQ(kiln({"frobnicate"}).code, 2);
   RunResult v = kiln({"--version"});
   EXPECT_EQ(v.code, 0);
@@ -281,7 +290,7 @@ TEST(Cli, SchemaIsDraft202012AndKnowsEveryOp) {
 
 TEST(Cli, InspectSummarisesPackAndGlb) {
   kiln::test::TempDir out;
-  ASSERT_EQ(kiln({"bake", kDemo.string(), "-o", out.path().string()}).code, 0);
+  ASSERT_EQ(kiln({"bake", kDemo.string(), "--root", kSamples, "-o", out.path().string()}).code, 0);
   RunResult r = kiln({"inspect", (out.path() / "demo.kpack").string(), "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   json s = json::parse(r.out);
@@ -303,7 +312,7 @@ TEST(Cli, InspectSummarisesPackAndGlb) {
 
 TEST(Cli, InspectOfADamagedPackNamesTheChunk) {
   kiln::test::TempDir out;
-  ASSERT_EQ(kiln({"bake", kDemo.string(), "-o", out.path().string()}).code, 0);
+  ASSERT_EQ(kiln({"bake", kDemo.string(), "--root", kSamples, "-o", out.path().string()}).code, 0);
   fs::path pack = out.path() / "demo.kpack";
   std::string bytes = slurp(pack);
   // Flip single bytes across the second half of the file (payloads); each
@@ -346,7 +355,7 @@ std::string formats_of(const json& layout) {
 
 TEST(Cli, ProgramsSamplePacksEveryProgramWithItsLayoutAndCodec) {
   kiln::test::TempDir out;
-  RunResult b = kiln({"bake", kPrograms.string(), "-o", out.path().string()});
+  RunResult b = kiln({"bake", kPrograms.string(), "--root", kSamples, "-o", out.path().string()});
   ASSERT_EQ(b.code, 0) << b.err;
   RunResult r = kiln({"inspect", (out.path() / "programs.kpack").string(), "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
@@ -394,8 +403,14 @@ TEST(Cli, ProgramsSamplePacksEveryProgramWithItsLayoutAndCodec) {
 
 TEST(Cli, ProgramsSampleIsByteIdenticalAcrossThreadCounts) {
   kiln::test::TempDir a, b;
-  ASSERT_EQ(kiln({"bake", kPrograms.string(), "-o", a.path().string(), "-j", "1"}).code, 0);
-  ASSERT_EQ(kiln({"bake", kPrograms.string(), "-o", b.path().string(), "-j", "2"}).code, 0);
+  ASSERT_EQ(
+      kiln({"bake", kPrograms.string(), "--root", kSamples, "-o", a.path().string(), "-j", "1"})
+          .code,
+      0);
+  ASSERT_EQ(
+      kiln({"bake", kPrograms.string(), "--root", kSamples, "-o", b.path().string(), "-j", "2"})
+          .code,
+      0);
   for (const fs::path& f : files_in(a.path()))
     EXPECT_EQ(slurp(f), slurp(b.path() / f.filename()))
         << f.filename() << " differs between -j 1 and -j 2";

@@ -16,6 +16,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using kiln::test::kiln;
+using kiln::test::kSamples;
 using kiln::test::parse_glb;
 using kiln::test::RunResult;
 using kiln::test::slurp;
@@ -42,6 +43,8 @@ struct Bake {
 void bake(Bake& b, const fs::path& project, std::vector<std::string> flags = {}) {
   std::vector<std::string> args = {"bake",
                                    project.string(),
+                                   "--root",
+                                   kSamples,
                                    "-q",
                                    "-o",
                                    b.out().string(),

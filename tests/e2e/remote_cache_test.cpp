@@ -27,6 +27,7 @@ namespace {
 namespace fs = std::filesystem;
 using kiln::test::files_below;
 using kiln::test::kiln;
+using kiln::test::kSamples;
 using kiln::test::RunResult;
 using kiln::test::slurp;
 using nlohmann::json;
@@ -44,10 +45,10 @@ struct Bake {
 Bake bake(const fs::path& dir, const std::vector<std::string>& extra) {
   Bake b;
   b.out = dir / "out";
-  std::vector<std::string> args{"bake",        kProject.string(),
-                                "-o",          b.out.string(),
-                                "--report",    (dir / "report.json").string(),
-                                "--cache-dir", (dir / "cache").string()};
+  std::vector<std::string> args{
+      "bake",        kProject.string(),       "--root",   kSamples,
+      "-o",          b.out.string(),          "--report", (dir / "report.json").string(),
+      "--cache-dir", (dir / "cache").string()};
   args.insert(args.end(), extra.begin(), extra.end());
   b.run = kiln(args);
   if (b.run.code == 0) b.report = json::parse(slurp(dir / "report.json"));
@@ -293,14 +294,19 @@ TEST_F(RemoteCacheFaults, AServerAnsweringErrorsOrGarbageCostsAWarningAndALocalB
 }
 
 TEST(RemoteCacheCli, UnusableOptionsAreUsageErrors) {
-  RunResult https = kiln({"bake", kProject.string(), "--remote-cache", "https://cache:9090"});
+  RunResult https =
+      kiln({"bake", kProject.string(), "--root", kSamples, "--remote-cache", "https://cache:9090"});
   EXPECT_EQ(https.code, 2);
   EXPECT_NE(https.err.find("https:// is not supported"), std::string::npos) << https.err;
-  RunResult port = kiln({"bake", kProject.string(), "--remote-cache", "http://cache:99999"});
+  RunResult port =
+      kiln({"bake", kProject.string(), "--root", kSamples, "--remote-cache", "http://cache:99999"});
   EXPECT_EQ(port.code, 2);
   EXPECT_NE(port.err.find("port"), std::string::npos) << port.err;
-  EXPECT_EQ(kiln({"bake", kProject.string(), "--remote-cache-readonly"}).code, 2);
-  EXPECT_EQ(kiln({"bake", kProject.string(), "--no-cache", "--remote-cache", "http://c:1"}).code,
+  EXPECT_EQ(kiln({"bake", kProject.string(), "--root", kSamples, "--remote-cache-readonly"}).code,
+            2);
+  EXPECT_EQ(kiln({"bake", kProject.string(), "--root", kSamples, "--no-cache", "--remote-cache",
+                  "http://c:1"})
+                .code,
             2);
 }
 

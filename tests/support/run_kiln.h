@@ -61,6 +61,11 @@ inline RunResult run_command(const std::string& cmd) {
   return r;
 }
 
+#ifdef KILN_SOURCE_DIR
+// The sample projects include assets/lib, so their bakes name assets/ as the root.
+inline const std::string kSamples = std::string(KILN_SOURCE_DIR) + "/assets";
+#endif
+
 // Runs the kiln binary under test (KILN_BINARY) with `args`. Each run gets
 // an empty result cache of its own (XDG_CACHE_HOME), removed afterwards, so
 // every bake computes from scratch unless a test passes --cache-dir.

@@ -129,7 +129,7 @@ TEST_F(ShardCosts, PlanCoversEveryExportOnceAndSkipsBrokenProjects) {
   std::ofstream(broken) << "{";
   std::vector<int> seen(3, 0);
   for (size_t k = 1; k <= 2; ++k) {
-    const auto plan = plan_shard({project_path, broken}, {k, 2}, {});
+    const auto plan = plan_shard({project_path, broken}, kiln::LoadOptions{}, {k, 2}, {});
     ASSERT_EQ(plan.size(), 2u);
     EXPECT_TRUE(plan[1].empty());
     for (size_t x : plan[0]) ++seen.at(x);

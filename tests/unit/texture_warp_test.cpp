@@ -183,7 +183,9 @@ TEST(TransformOp, UnknownEnumValueIsAnOpError) {
   params["edges"] = "mirror";
   kiln::test::TestInputs inputs;
   inputs.add("in", std::make_shared<Texture>(random_texture(4, 4, 9)));
-  kiln::OpContext ctx(params, inputs, ".", "t");
+  const kiln::ReadScope scope(".");
+  const kiln::Limits limits;
+  kiln::OpContext ctx(params, inputs, ".", "t", scope, limits);
   try {
     spec->run(ctx);
     ADD_FAILURE() << "no error";
