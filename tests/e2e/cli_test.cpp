@@ -41,8 +41,8 @@ TEST(Cli, BakesEveryProjectUnderAssetsIntoValidFiles) {
   ASSERT_GE(projects.size(), 2u);
   for (const fs::path& p : projects) {
     kiln::test::TempDir out;
-    RunResult r = kiln({"bake", p.string(), "-o", out.path().string(), "--report",
-                        (out.path() / "report.json").string()});
+    RunResult r = kiln({"bake", p.string(), "--root", kSamples, "-o", out.path().string(),
+                        "--report", (out.path() / "report.json").string()});
     ASSERT_EQ(r.code, 0) << p << "\n" << r.err;
     json report = json::parse(slurp(out.path() / "report.json"));
     std::string name = report["projects"][0]["name"];
@@ -86,9 +86,12 @@ TEST(Cli, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
   kiln::test::TempDir a, b, c;
   const fs::path textures = fs::path(KILN_SOURCE_DIR) / "assets/textures/textures.kiln.json";
   for (const fs::path& p : {kDemo, textures}) {
-    ASSERT_EQ(kiln({"bake", p.string(), "-o", a.path().string(), "-j", "1"}).code, 0);
-    ASSERT_EQ(kiln({"bake", p.string(), "-o", b.path().string(), "-j", "2"}).code, 0);
-    ASSERT_EQ(kiln({"bake", p.string(), "-o", c.path().string(), "-j", "2"}).code, 0);
+    ASSERT_EQ(
+        kiln({"bake", p.string(), "--root", kSamples, "-o", a.path().string(), "-j", "1"}).code, 0);
+    ASSERT_EQ(
+        kiln({"bake", p.string(), "--root", kSamples, "-o", b.path().string(), "-j", "2"}).code, 0);
+    ASSERT_EQ(
+        kiln({"bake", p.string(), "--root", kSamples, "-o", c.path().string(), "-j", "2"}).code, 0);
   }
   auto fa = files_in(a.path());
   ASSERT_EQ(fa.size(), 16u);  // packs, previews, the demo scene and texture PNGs

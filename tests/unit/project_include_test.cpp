@@ -17,8 +17,11 @@ TEST(ProjectInclude, MergesOpsRelativeToTheIncludingFile) {
   auto root = dir.write("proj/p.kiln.json",
                         R"({"kiln": 1, "name": "p", "include": ["../lib/tex.kiln.json"],
                             "exports": [{"name": "t", "texture": "soft"}]})");
+  // ../lib lies outside proj/, so the root is their common folder.
+  LoadOptions o;
+  o.root = dir.path();
   Diagnostics d;
-  Project p = load_project(root, d);
+  Project p = load_project(root, d, o);
   Graph g = build_graph(p, Registry::global(), d);
   for (const Diagnostic& x : d.all()) ADD_FAILURE() << x.format();
   EXPECT_EQ(p.docs.size(), 3u);
@@ -99,6 +102,96 @@ TEST(ProjectInclude, ErrorsInsideAnIncludeNameThatFile) {
   EXPECT_NE(d.all()[0].file.find("lib.kiln.json"), std::string::npos);
   EXPECT_EQ(d.all()[0].pos.line, 2);
   EXPECT_EQ(d.all()[0].hint, "did you mean 'width'?");
+}
+
+// The one error of loading `root` with `o`, formatted.
+std::string only_error(const std::filesystem::path& root, const LoadOptions& o = {}) {
+  Diagnostics d;
+  load_project(root, d, o);
+  if (d.error_count() != 1) {
+    std::string all;
+    for (const Diagnostic& x : d.all()) all += x.format() + "\n";
+    return "expected one error, found:\n" + all;
+  }
+  return d.all()[0].format();
+}
+
+TEST(ProjectInclude, AnIncludeOutsideTheRootIsRefusedUntilTheRootHoldsIt) {
+  test::TempDir dir;
+  dir.write("lib/tex.kiln.json", R"({"kiln": 1, "name": "lib"})");
+  auto root =
+      dir.write("proj/p.kiln.json",
+                "{\"kiln\": 1, \"name\": \"p\",\n \"include\": [\"../lib/tex.kiln.json\"]}");
+  const std::string e = only_error(root);
+  EXPECT_NE(e.find("p.kiln.json:2:14: error: /include/0: cannot include \"../lib/tex.kiln.json\": "
+                   "resolves to"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("outside the project root"), std::string::npos) << e;
+  EXPECT_NE(e.find("--root"), std::string::npos) << e;
+  LoadOptions o;
+  o.root = dir.path();
+  Diagnostics d;
+  load_project(root, d, o);
+  EXPECT_FALSE(d.has_errors());
+  // A top file outside --root is refused before anything is read.
+  LoadOptions elsewhere;
+  elsewhere.root = dir.path() / "lib";
+  EXPECT_NE(only_error(root, elsewhere).find("the project file lies outside the project root"),
+            std::string::npos);
+}
+
+TEST(ProjectInclude, AnIncludeThroughALinkThatPointsOutsideIsRefused) {
+  test::TempDir dir;
+  dir.write("elsewhere/evil.kiln.json", R"({"kiln": 1, "name": "evil"})");
+  auto root = dir.write("proj/p.kiln.json",
+                        R"({"kiln": 1, "name": "p", "include": ["lib/evil.kiln.json"]})");
+  std::filesystem::create_directories(dir.path() / "proj/lib");
+  std::filesystem::create_symlink(dir.path() / "elsewhere/evil.kiln.json",
+                                  dir.path() / "proj/lib/evil.kiln.json");
+  const std::string e = only_error(root);
+  EXPECT_NE(e.find("cannot include \"lib/evil.kiln.json\": resolves to \""), std::string::npos)
+      << e;
+  EXPECT_NE(e.find("elsewhere/evil.kiln.json\", outside the project root"), std::string::npos) << e;
+}
+
+TEST(ProjectInclude, AbsoluteAndUriIncludesAreRefusedUnlessAllowed) {
+  test::TempDir dir;
+  auto lib = dir.write("shared/lib.kiln.json", R"({"kiln": 1, "name": "lib"})");
+  auto root = dir.write("proj/p.kiln.json",
+                        R"({"kiln": 1, "name": "p", "include": [")" + lib.string() + R"("]})");
+  EXPECT_NE(only_error(root).find("absolute paths are not read unless --allow-path"),
+            std::string::npos);
+  LoadOptions o;
+  o.allowed = {dir.path() / "shared"};
+  Diagnostics d;
+  load_project(root, d, o);
+  EXPECT_FALSE(d.has_errors());
+  auto uri = dir.write("proj/u.kiln.json",
+                       R"({"kiln": 1, "name": "u", "include": ["file:///etc/passwd"]})");
+  EXPECT_NE(only_error(uri, o).find("cannot include \"file:///etc/passwd\": URIs are not read"),
+            std::string::npos);
+}
+
+TEST(ProjectInclude, IncludeDepthAndOpCountFollowTheirLimits) {
+  test::TempDir dir;
+  dir.write("b.kiln.json",
+            R"({"kiln": 1, "name": "b", "ops": [{"id": "x", "op": "texture.perlin"}]})");
+  dir.write("a.kiln.json", R"({"kiln": 1, "name": "a", "include": ["b.kiln.json"]})");
+  auto root = dir.write("p.kiln.json", R"({"kiln": 1, "name": "p", "include": ["a.kiln.json"],
+      "ops": [{"id": "y", "op": "texture.perlin"}]})");
+  LoadOptions o;
+  o.limits.max_include_depth = 1;  // p -> a is depth 1, a -> b depth 2
+  EXPECT_NE(only_error(root, o).find("includes nested deeper than 1 (--max-include-depth)"),
+            std::string::npos);
+  o.limits.max_include_depth = 2;
+  o.limits.max_ops = 1;
+  EXPECT_NE(only_error(root, o).find("more than 1 ops in one project (--max-ops)"),
+            std::string::npos);
+  o.limits.max_ops = 2;
+  Diagnostics d;
+  load_project(root, d, o);
+  EXPECT_FALSE(d.has_errors());
 }
 
 TEST(ProjectInclude, MissingRootFileIsAnError) {
