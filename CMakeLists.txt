@@ -10,7 +10,8 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(KILN_BUILD_TESTS "Build unit and end-to-end tests and benchmarks" ON)
-option(KILN_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(KILN_SANITIZE "Check everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(KILN_BUILD_FUZZ "Build libFuzzer targets (needs clang; implies KILN_SANITIZE)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(KilnDependencies)
@@ -27,14 +28,19 @@ add_compile_options(-Wall -Wextra)
 # (sqrt is exact either way).
 add_compile_options(-fno-math-errno)
 
+if(KILN_SANITIZE OR KILN_BUILD_FUZZ)
+  # Any report is fatal, so a test that triggers one fails.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(KILN_BUILD_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "KILN_BUILD_FUZZ needs clang: CC=clang CXX=clang++ cmake ...")
   endif()
-  # Everything is instrumented for coverage and checked by ASan and UBSan;
-  # only the fuzz targets link libFuzzer's main.
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # Everything is instrumented for coverage; only the fuzz targets link
+  # libFuzzer's main, so the tests of the same build run as usual.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # formats/: file formats, no knowledge of the graph.
