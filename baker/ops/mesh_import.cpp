@@ -106,12 +106,14 @@ std::string lower_extension(const std::filesystem::path& path) {
 Value run_import(OpContext& ctx) {
   const std::filesystem::path file = ctx.param_file("file");
   const std::string ext = lower_extension(file);
+  const Limits& limits = ctx.limits();
   auto mesh = std::make_shared<Mesh>();
   try {
     if (ext == ".gltf" || ext == ".glb") {
-      *mesh = mesh_from_gltf(read_gltf(file));
+      *mesh =
+          mesh_from_gltf(read_gltf(file, ctx.scope(), limits.max_import_bytes, limits.max_faces));
     } else if (ext == ".obj") {
-      *mesh = mesh_from_obj(read_obj(file));
+      *mesh = mesh_from_obj(read_obj(file, ctx.scope(), limits.max_import_bytes));
     } else {
       throw std::runtime_error(in_quotes(file.string()) +
                                ": unknown mesh format (expected .gltf, .glb or .obj)");

@@ -1,5 +1,6 @@
 #include "formats/gltf/gltf_import.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -7,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <system_error>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -14,8 +17,10 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
+#include <nlohmann/json.hpp>
 
 #include "formats/io/read_file.h"
+#include "formats/io/read_scope.h"
 
 namespace kiln {
 namespace {
@@ -32,6 +37,247 @@ using tinygltf::Model;
 bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int,
                 const unsigned char*, int, void*) {
   return true;
+}
+
+// The external files a glTF file may read: its buffers' URIs, each checked
+// through the scope beforehand. tinygltf asks for them by the URI it decoded
+// itself, which is the key here; anything else it asks for (images) is
+// reported missing, so it is never opened (an image whose URI is also a
+// buffer's gets that checked file). Paths are never expanded (tinygltf before
+// 2.6.3 ran wordexp on them).
+struct ExternalFiles {
+  std::unordered_map<std::string, std::filesystem::path> buffers;
+  uint64_t max_bytes = 0;
+  std::string error;  // the first failed read, reported instead of tinygltf's
+};
+
+bool file_exists(const std::string& key, void* user) {
+  const auto* files = static_cast<const ExternalFiles*>(user);
+  return files->buffers.count(key) != 0;
+}
+
+std::string expand_nothing(const std::string& path, void*) {
+  return path;
+}
+
+bool read_whole_file(std::vector<unsigned char>* out, std::string* err, const std::string& key,
+                     void* user) {
+  auto* files = static_cast<ExternalFiles*>(user);
+  auto it = files->buffers.find(key);
+  try {
+    if (it == files->buffers.end()) fail("URI " + in_quotes(key) + " was not checked");
+    const std::string bytes = read_file_text(it->second, files->max_bytes);
+    out->assign(bytes.begin(), bytes.end());
+    return true;
+  } catch (const std::exception& e) {
+    if (files->error.empty()) files->error = e.what();
+    if (err) *err = e.what();
+    return false;
+  }
+}
+
+bool write_nothing(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+  if (err) *err = "writing is not supported";
+  return false;
+}
+
+// What tinygltf 2.7 passes to the callbacks for `uri` (its dlib::urldecode,
+// which also reads '+' as a space and a bad hex digit as 0).
+std::string tinygltf_decoded(const std::string& uri) {
+  auto hex = [](unsigned char c) -> unsigned char {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return 0;
+  };
+  std::string out;
+  for (size_t i = 0; i < uri.size(); ++i) {
+    if (uri[i] == '+') {
+      out += ' ';
+    } else if (uri[i] == '%' && uri.size() > i + 2) {
+      out += char((hex(uri[i + 1]) << 4) | hex(uri[i + 2]));
+      i += 2;
+    } else {
+      out += uri[i];
+    }
+  }
+  return out;
+}
+
+// A glTF URI-reference as a path: %XX sequences decoded (so "%2e%2e/" is seen
+// as "../"), everything else as written.
+std::string percent_decoded(std::string_view uri) {
+  auto hex = [](char c) {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+  };
+  std::string out;
+  for (size_t i = 0; i < uri.size(); ++i) {
+    if (uri[i] != '%') {
+      out += uri[i];
+      continue;
+    }
+    const int hi = i + 2 < uri.size() ? hex(uri[i + 1]) : -1;
+    const int lo = hi >= 0 ? hex(uri[i + 2]) : -1;
+    if (lo < 0) throw PathError("\"%\" must be followed by two hexadecimal digits");
+    out += char(hi * 16 + lo);
+    i += 2;
+  }
+  return out;
+}
+
+uint32_t le32(const char* p) {
+  const auto* b = reinterpret_cast<const unsigned char*>(p);
+  return uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24;
+}
+
+// The JSON chunk of a GLB file, and the length of its BIN chunk (0 without
+// one), after checking the header and chunk lengths against the real size:
+// tinygltf 2.7 lets a BIN chunk length run 8 bytes past the end of the data.
+std::string_view glb_json(std::string_view bytes, uint64_t& bin_bytes) {
+  auto bad = [](const std::string& why) { fail("not a readable glTF file: " + why); };
+  const uint64_t size = bytes.size();
+  if (size < 20) bad("GLB file of " + std::to_string(size) + " bytes is shorter than its header");
+  const uint32_t version = le32(bytes.data() + 4);
+  if (version != 2) bad("GLB version " + std::to_string(version) + " is not 2");
+  const uint64_t length = le32(bytes.data() + 8);
+  if (length != size)
+    bad("GLB header says the file is " + std::to_string(length) + " bytes, it is " +
+        std::to_string(size));
+  const uint64_t json_length = le32(bytes.data() + 12);
+  if (le32(bytes.data() + 16) != 0x4E4F534A) bad("the first GLB chunk is not JSON");
+  if (json_length == 0 || json_length > size - 20)
+    bad("GLB JSON chunk length " + std::to_string(json_length) + " runs past the end of the " +
+        std::to_string(size) + "-byte file");
+  const std::string_view json = bytes.substr(20, size_t(json_length));
+  const uint64_t next = 20 + json_length;
+  bin_bytes = 0;
+  if (next == size) return json;
+  if (next % 4 != 0)
+    bad("GLB JSON chunk length " + std::to_string(json_length) + " is not a multiple of 4");
+  if (size - next < 8) bad("GLB chunk header after the JSON chunk is truncated");
+  const uint64_t bin_length = le32(bytes.data() + next);
+  if (le32(bytes.data() + next + 4) != 0x004E4942) bad("the second GLB chunk is not BIN");
+  if (bin_length > size - next - 8)
+    bad("GLB BIN chunk length " + std::to_string(bin_length) + " runs past the end of the " +
+        std::to_string(size) + "-byte file");
+  bin_bytes = bin_length;
+  return json;
+}
+
+// tinygltf converts JSON values (extras, extensions) recursively.
+constexpr int kMaxJsonDepth = 64;
+
+void check_json_depth(std::string_view json) {
+  int depth = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < json.size(); ++i) {
+    const char c = json[i];
+    if (in_string) {
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxJsonDepth)
+        fail("JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+}
+
+// The bytes a base64 data URI holds, or -1 when its payload is malformed
+// (tinygltf then reports it).
+int64_t data_uri_bytes(const std::string& uri) {
+  const size_t comma = uri.find(',');
+  const size_t n = uri.size() - comma - 1;
+  if (comma == std::string::npos || n % 4 != 0) return -1;
+  size_t pad = 0;
+  while (pad < 2 && pad < n && uri[uri.size() - 1 - pad] == '=') ++pad;
+  return int64_t(n / 4 * 3 - pad);
+}
+
+std::string item(const char* kind, size_t i) {
+  std::string s = kind;
+  s += ' ';
+  s += std::to_string(i);
+  return s;
+}
+
+// Checks every buffer and image URI through the scope, and every buffer's
+// byteLength against what holds it (`bin_bytes`: the BIN chunk of a GLB), before tinygltf reads
+// anything; records the buffers' files in `files`. Images are checked, not read: a URI that leaves
+// the project is an error even unused. The buffers' byteLengths together must stay within the size
+// cap: each buffer is a copy (of its file, data URI or the BIN chunk), and many buffers may name
+// the same bytes.
+void check_references(std::string_view json_text, const uint64_t* bin_bytes,
+                      const std::filesystem::path& folder, const ReadScope& scope,
+                      uint64_t max_bytes, ExternalFiles& files) {
+  check_json_depth(json_text);
+  const nlohmann::json doc = nlohmann::json::parse(json_text, nullptr, false);
+  if (!doc.is_object()) return;  // tinygltf says what is wrong with it
+  auto uri_of = [](const nlohmann::json& entry) -> const std::string* {
+    if (!entry.is_object()) return nullptr;
+    auto it = entry.find("uri");
+    return it != entry.end() && it->is_string() ? &it->get_ref<const std::string&>() : nullptr;
+  };
+  auto resolve = [&](const std::string& what, const std::string& uri) {
+    try {
+      return scope.resolve(folder, percent_decoded(uri));
+    } catch (const PathError& e) {
+      fail(what + " URI " + in_quotes(uri) + ": " + e.what());
+    }
+  };
+  uint64_t total = 0;
+  if (auto it = doc.find("buffers"); it != doc.end() && it->is_array()) {
+    for (size_t i = 0; i < it->size(); ++i) {
+      const nlohmann::json& buffer = (*it)[i];
+      const std::string what = item("buffer", i);
+      if (!buffer.is_object()) continue;
+      auto len = buffer.find("byteLength");
+      if (len == buffer.end() || !len->is_number()) continue;  // tinygltf's error
+      const double declared = len->get<double>();
+      if (!(declared >= 0.0) || declared > double(max_bytes) ||
+          uint64_t(declared) > max_bytes - total)
+        fail(what + ": byteLength " + len->dump() + " takes the buffers past the limit of " +
+             std::to_string(max_bytes) + " bytes");
+      const uint64_t length = uint64_t(declared);
+      total += length;
+      const std::string* uri = uri_of(buffer);
+      if (!uri || uri->empty()) {
+        if (bin_bytes && *bin_bytes < length)
+          fail(what + ": byteLength " + std::to_string(length) + " is more than the " +
+               std::to_string(*bin_bytes) + " bytes of the GLB BIN chunk");
+        continue;  // in a .gltf file, tinygltf's error
+      }
+      if (tinygltf::IsDataURI(*uri)) {
+        const int64_t held = data_uri_bytes(*uri);
+        if (held >= 0 && uint64_t(held) != length)
+          fail(what + ": byteLength " + std::to_string(length) + ", but its data URI holds " +
+               std::to_string(held) + " bytes");
+        continue;
+      }
+      const std::filesystem::path path = resolve(what, *uri);
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(path, ec))
+        fail(what + " URI " + in_quotes(*uri) + ": file " + in_quotes(path.string()) +
+             " does not exist or is not a regular file");
+      const uint64_t size = std::filesystem::file_size(path, ec);
+      if (!ec && size != length)
+        fail(what + " URI " + in_quotes(*uri) + ": the file is " + std::to_string(size) +
+             " bytes, byteLength says " + std::to_string(length));
+      files.buffers.emplace(tinygltf_decoded(*uri), path);
+    }
+  }
+  if (auto it = doc.find("images"); it != doc.end() && it->is_array())
+    for (size_t i = 0; i < it->size(); ++i)
+      if (const std::string* uri = uri_of((*it)[i]); uri && !tinygltf::IsDataURI(*uri))
+        resolve(item("image", i), *uri);
 }
 
 size_t component_size(int type) {
@@ -152,7 +398,8 @@ AccessorData accessor_data(const Model& model, int index, const std::string& whe
       fail(at + std::to_string(out.count) + " elements run past the end of buffer view " +
            std::to_string(acc.bufferView) + " (" + std::to_string(len) + " bytes)");
   }
-  out.data = buf.data() + view.byteOffset + acc.byteOffset;
+  // An empty accessor's byteOffset is unchecked: no pointer is formed from it.
+  out.data = buf.data() + view.byteOffset + (out.count > 0 ? acc.byteOffset : 0);
   return out;
 }
 
@@ -172,7 +419,8 @@ glm::dmat4 local_matrix(const tinygltf::Node& node) {
 
 class Importer {
  public:
-  Importer(const Model& model, ImportedScene& out) : model_(model), out_(out) {}
+  Importer(const Model& model, ImportedScene& out, uint64_t max_triangles)
+      : model_(model), out_(out), max_triangles_(max_triangles) {}
 
   void mesh(int mesh_index, const glm::dmat4& world) {
     const tinygltf::Mesh& mesh = model_.meshes[size_t(mesh_index)];
@@ -201,6 +449,7 @@ class Importer {
     if (pos == prim.attributes.end()) fail(where + "has no POSITION attribute");
     const AccessorData pa = attribute(pos->second, where, "POSITION", {3}, true);
     const size_t n = pa.count;
+    budget(where, vertices_, n, max_vertices(), "vertices");
     const glm::dmat3 linear(world);
     const glm::dmat3 normal_matrix = glm::transpose(glm::inverse(linear));
     const double det = glm::determinant(linear);
@@ -261,6 +510,7 @@ class Importer {
                                  ia.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
         fail(at + "indices must be unsigned byte, short or int scalars");
       if (!ia.data && ia.count > 0) fail(at + "indices need a buffer view");
+      budget(at, indices_, ia.count, max_vertices(), "indices");
       idx.resize(ia.count);
       for (size_t i = 0; i < ia.count; ++i) {
         const double v = ia.component(i, 0);
@@ -277,6 +527,9 @@ class Importer {
       if (det < 0.0) std::swap(b, c);
       ip.triangles.insert(ip.triangles.end(), {a, b, c});
     };
+    budget(where, triangles_,
+           mode == TINYGLTF_MODE_TRIANGLES ? idx.size() / 3 : (idx.size() < 2 ? 0 : idx.size() - 2),
+           max_triangles_, "triangles");
     if (mode == TINYGLTF_MODE_TRIANGLES) {
       if (idx.size() % 3 != 0)
         fail(where + std::to_string(idx.size()) + " indices are not a whole number of triangles");
@@ -312,32 +565,72 @@ class Importer {
     return a;
   }
 
+  // Nodes may share a mesh and primitives an accessor, so the scene can be
+  // far larger than the file: the totals are checked before each allocation.
+  uint64_t max_vertices() const {
+    return max_triangles_ > UINT64_MAX / 3 ? UINT64_MAX : 3 * max_triangles_;
+  }
+
+  void budget(const std::string& where, uint64_t& used, uint64_t more, uint64_t limit,
+              const char* what) {
+    if (more > limit - used)
+      fail(where + "the scene has more than " + std::to_string(limit) + " " + what +
+           " (the limit)");
+    used += more;
+  }
+
   const Model& model_;
   ImportedScene& out_;
+  uint64_t max_triangles_;
+  uint64_t vertices_ = 0;
+  uint64_t indices_ = 0;
+  uint64_t triangles_ = 0;
 };
 
 }  // namespace
 
-ImportedScene read_gltf(const std::filesystem::path& path) {
-  const std::string prefix = in_quotes(path.string()) + ": ";
-  require_regular_file(path);
-  char magic[4] = {};
-  {
-    std::ifstream in(path, std::ios::binary);
-    in.read(magic, 4);
+ImportedScene read_gltf_bytes(std::string_view bytes, const std::string& name,
+                              const std::filesystem::path& folder, const ReadScope& scope,
+                              uint64_t max_file_bytes, uint64_t max_triangles) {
+  const std::string prefix = in_quotes(name) + ": ";
+  if (bytes.size() > max_file_bytes)
+    fail(prefix + "the file is " + std::to_string(bytes.size()) +
+         " bytes, more than the limit of " + std::to_string(max_file_bytes));
+  // tinygltf takes 32-bit sizes.
+  if (bytes.size() > UINT32_MAX) fail(prefix + "glTF files of 4 GiB or more are not read");
+  const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
+  ExternalFiles files;
+  files.max_bytes = max_file_bytes;
+  try {
+    uint64_t bin_bytes = 0;
+    const std::string_view json = binary ? glb_json(bytes, bin_bytes) : bytes;
+    check_references(json, binary ? &bin_bytes : nullptr, folder, scope, max_file_bytes, files);
+  } catch (const std::runtime_error& e) {
+    fail(prefix + e.what());
   }
+
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(skip_image, nullptr);
+  tinygltf::FsCallbacks fs;
+  fs.FileExists = file_exists;
+  fs.ExpandFilePath = expand_nothing;
+  fs.ReadWholeFile = read_whole_file;
+  fs.WriteWholeFile = write_nothing;
+  fs.user_data = &files;
+  loader.SetFsCallbacks(fs);
   Model model;
   std::string err, warn;
   bool ok = false;
+  // An empty base folder hands the callbacks each URI as written (decoded).
   try {
-    ok = std::memcmp(magic, "glTF", 4) == 0
-             ? loader.LoadBinaryFromFile(&model, &err, &warn, path.string())
-             : loader.LoadASCIIFromFile(&model, &err, &warn, path.string());
+    const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
+    ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, data, unsigned(bytes.size()), "")
+                : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(),
+                                             unsigned(bytes.size()), "");
   } catch (const std::exception& e) {
     err = e.what();
   }
+  if (!files.error.empty()) fail(prefix + files.error);
   if (!ok) {
     while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
     fail(prefix + "not a readable glTF file: " + (err.empty() ? "unknown error" : err));
@@ -359,7 +652,7 @@ ImportedScene read_gltf(const std::filesystem::path& path) {
       for (size_t i = 0; i < model.nodes.size(); ++i)
         if (!child[i]) roots.push_back(int(i));
     }
-    Importer importer(model, out);
+    Importer importer(model, out, max_triangles);
     // Depth first without recursion, so a deep hierarchy cannot exhaust the
     // stack; a node reached twice means a cycle or a shared child.
     std::vector<bool> seen(model.nodes.size(), false);
@@ -394,6 +687,13 @@ ImportedScene read_gltf(const std::filesystem::path& path) {
       break;
     }
   return out;
+}
+
+ImportedScene read_gltf(const std::filesystem::path& path, const ReadScope& scope,
+                        uint64_t max_file_bytes, uint64_t max_triangles) {
+  const std::string bytes = read_file_text(path, max_file_bytes);
+  return read_gltf_bytes(bytes, path.string(), path.parent_path(), scope, max_file_bytes,
+                         max_triangles);
 }
 
 }  // namespace kiln

@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "formats/io/read_file.h"
+#include "formats/io/read_scope.h"
 
 namespace kiln {
 namespace {
@@ -84,7 +85,8 @@ class LineParser {
 
 }  // namespace
 
-ObjMesh parse_obj(std::string_view text) {
+ObjMesh parse_obj(std::string_view text, const ReadScope* scope,
+                  const std::filesystem::path& folder) {
   ObjMesh m;
   std::string current;  // the latest o, g or usemtl name
   std::unordered_map<std::string, uint32_t> slots;
@@ -161,9 +163,20 @@ ObjMesh parse_obj(std::string_view text) {
       m.face_material.push_back(it->second);
     } else if (kw == "o" || kw == "g" || kw == "usemtl") {
       current = std::string(p.remainder());
-    } else if (kw == "s" || kw == "mtllib") {
+    } else if (kw == "mtllib") {
+      // Material libraries are not read (slots are named, materials are made
+      // in the graph), but one that leaves the project is refused all the
+      // same, so a file cannot probe for paths through kiln.
+      for (std::string_view t = p.token(); !t.empty(); t = p.token()) {
+        if (!scope) continue;
+        try {
+          scope->resolve(folder, t);
+        } catch (const PathError& e) {
+          p.fail("mtllib " + in_quotes(t) + ": " + e.what());
+        }
+      }
+    } else if (kw == "s") {
       // Smoothing groups: the file's normals already say how it is shaded.
-      // Material libraries: slots are named, materials are made in the graph.
       p.remainder();
     } else {
       p.fail("unsupported statement " + in_quotes(kw) +
@@ -173,13 +186,19 @@ ObjMesh parse_obj(std::string_view text) {
   return m;
 }
 
-ObjMesh read_obj(const std::filesystem::path& path) {
-  const std::string text = read_file_text(path);
+ObjMesh read_obj_text(std::string_view text, const std::string& name, const ReadScope* scope,
+                      const std::filesystem::path& folder) {
   try {
-    return parse_obj(text);
+    return parse_obj(text, scope, folder);
   } catch (const std::runtime_error& e) {
-    throw std::runtime_error(in_quotes(path.string()) + ": " + e.what());
+    throw std::runtime_error(in_quotes(name) + ": " + e.what());
   }
+}
+
+ObjMesh read_obj(const std::filesystem::path& path, const ReadScope& scope,
+                 uint64_t max_file_bytes) {
+  const std::string text = read_file_text(path, max_file_bytes);
+  return read_obj_text(text, path.string(), &scope, path.parent_path());
 }
 
 }  // namespace kiln

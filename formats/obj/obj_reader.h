@@ -1,5 +1,6 @@
 // A small, strict Wavefront OBJ reader: polygon meshes only (v, vt, vn, f, o,
-// g, usemtl; s and mtllib are accepted and ignored). Written here rather than
+// g, usemtl; s and mtllib are accepted and ignored, though mtllib paths are
+// checked). Written here rather than
 // taken from a library because that subset is a few hundred lines, and a
 // reader of our own can be strict (an unknown statement is an error, not a
 // silent skip) and report every error with its line number.
@@ -14,6 +15,8 @@
 #include <glm/glm.hpp>
 
 namespace kiln {
+
+class ReadScope;
 
 // Marks a corner without a texture coordinate or normal.
 inline constexpr uint32_t kObjNone = UINT32_MAX;
@@ -41,11 +44,20 @@ struct ObjMesh {
 // Parses OBJ text. Throws std::runtime_error "line N: ..." on a malformed or
 // unsupported statement, a face with fewer than 3 corners or corners of mixed
 // forms, an index of 0 or out of range (negative indices count back from the
-// latest element), a non-finite number, or more than 2^32 - 2 elements.
-ObjMesh parse_obj(std::string_view text);
+// latest element), a non-finite number, or more than 2^32 - 2 elements. With
+// a `scope`, each mtllib argument is resolved through it from `folder` (the
+// library is never read) and one it refuses is an error quoting the path.
+ObjMesh parse_obj(std::string_view text, const ReadScope* scope = nullptr,
+                  const std::filesystem::path& folder = {});
 
-// Reads and parses a file; errors are parse_obj's, prefixed with the path,
-// and a missing or unreadable file.
-ObjMesh read_obj(const std::filesystem::path& path);
+// parse_obj with errors prefixed by the quoted `name`.
+ObjMesh read_obj_text(std::string_view text, const std::string& name, const ReadScope* scope,
+                      const std::filesystem::path& folder);
+
+// Reads a file of at most `max_file_bytes` and parses it, its mtllib paths
+// checked through `scope` from the file's folder; errors are parse_obj's
+// prefixed with the path, and a missing, unreadable or oversized file.
+ObjMesh read_obj(const std::filesystem::path& path, const ReadScope& scope,
+                 uint64_t max_file_bytes);
 
 }  // namespace kiln

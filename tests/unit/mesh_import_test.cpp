@@ -18,6 +18,7 @@
 #include "baker/mesh/validate.h"
 #include "baker/ops/op_context.h"
 #include "formats/gltf/gltf_import.h"
+#include "formats/io/read_scope.h"
 #include "formats/obj/obj_reader.h"
 #include "support/op_harness.h"
 
@@ -28,6 +29,14 @@ using kiln::Mesh;
 std::string data(const char* name) {
   return std::string(KILN_TEST_DATA) + "/meshes/" + name;
 }
+
+const kiln::ReadScope& test_data_scope() {
+  static const kiln::ReadScope scope(KILN_TEST_DATA);
+  return scope;
+}
+
+constexpr uint64_t kMaxBytes = uint64_t(1) << 26;
+constexpr uint64_t kMaxTriangles = uint64_t(1) << 20;
 
 std::shared_ptr<Mesh> import(const char* name, bool weld = true) {
   kiln::test::TestInputs none;
@@ -160,7 +169,7 @@ TEST(MeshImport, SuzanneObjIsOpenAtTheEyes) {
                       glm::dvec3(m->corner_normal[m->face_begin[f]])) > 0.0;
   EXPECT_EQ(agree, m->face_count());
   // OBJ's v runs up; the mesh's runs down like glTF's.
-  const kiln::ObjMesh obj = kiln::read_obj(data("suzanne.obj"));
+  const kiln::ObjMesh obj = kiln::read_obj(data("suzanne.obj"), test_data_scope(), kMaxBytes);
   EXPECT_FLOAT_EQ(m->corner_uv0[0].y, 1.0f - obj.uvs[obj.corner_uv[0]].y);
 }
 
@@ -191,7 +200,8 @@ TEST(MeshImport, BoxGltfWeldsToEightVerticesClosed) {
 }
 
 TEST(MeshImport, NodeTransformsPlaceInstancesAndMirrorsKeepFacesFront) {
-  const kiln::ImportedScene scene = kiln::read_gltf(data("two_nodes.gltf"));
+  const kiln::ImportedScene scene =
+      kiln::read_gltf(data("two_nodes.gltf"), test_data_scope(), kMaxBytes, kMaxTriangles);
   ASSERT_EQ(scene.primitives.size(), 2u);
   EXPECT_EQ(scene.materials, (std::vector<std::string>{"paint"}));
   EXPECT_EQ(scene.primitives[0].positions[1], glm::vec3(3, 0, 0));
@@ -220,6 +230,13 @@ TEST(MeshImport, BrokenFilesAreErrorsSayingWhatAndWhere) {
   expect_import_error("overrun.gltf", {"POSITION", "accessor 0", "run past the end"});
   expect_import_error("sparse.gltf", {"accessor 0", "sparse accessors are not supported"});
   expect_import_error("Box.bin", {"unknown mesh format"});
+  // Refused references reach the user as the op's error on "file".
+  expect_import_error(
+      "../hostile/buffer_file_uri.gltf",
+      {"buffer_file_uri.gltf\": buffer 0 URI \"file:///etc/passwd\": URIs are not read"});
+  expect_import_error(
+      "../hostile/mtllib_uri.obj",
+      {"mtllib_uri.obj\": line 1: mtllib \"file:///etc/passwd\": URIs are not read"});
 }
 
 std::string file_bytes(const std::string& path) {
@@ -243,10 +260,11 @@ TEST(MeshImport, TruncatedAndCorruptedFilesThrowInsteadOfCrashing) {
       std::filesystem::temp_directory_path() / ("kiln_import_test_" + std::to_string(getpid()));
   std::filesystem::create_directories(tmp);
   const std::filesystem::path path = tmp / "cut.glb";
+  const kiln::ReadScope scope(tmp);
   auto try_read = [&](const std::string& bytes) {
     std::ofstream(path, std::ios::binary) << bytes;
     try {
-      const kiln::ImportedScene s = kiln::read_gltf(path);
+      const kiln::ImportedScene s = kiln::read_gltf(path, scope, kMaxBytes, kMaxTriangles);
       for (const kiln::ImportedPrimitive& p : s.primitives)
         for (uint32_t i : p.triangles) EXPECT_LT(i, p.positions.size());
     } catch (const std::runtime_error&) {
