@@ -6,3 +6,11 @@ target_link_options(fuzz_project PRIVATE -fsanitize=fuzzer)
 add_executable(fuzz_pack fuzz_pack.cpp)
 target_link_libraries(fuzz_pack PRIVATE kiln_pack)
 target_link_options(fuzz_pack PRIVATE -fsanitize=fuzzer)
+
+add_executable(fuzz_gltf fuzz_gltf.cpp)
+target_link_libraries(fuzz_gltf PRIVATE kiln_gltf)
+target_link_options(fuzz_gltf PRIVATE -fsanitize=fuzzer)
+
+add_executable(fuzz_obj fuzz_obj.cpp)
+target_link_libraries(fuzz_obj PRIVATE kiln_obj)
+target_link_options(fuzz_obj PRIVATE -fsanitize=fuzzer)
