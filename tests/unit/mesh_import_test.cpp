@@ -38,10 +38,17 @@ const kiln::ReadScope& test_data_scope() {
 constexpr uint64_t kMaxBytes = uint64_t(1) << 26;
 constexpr uint64_t kMaxTriangles = uint64_t(1) << 20;
 
+// The harness's scope has "/" as its root and no allowed folders, so it
+// refuses absolute paths: name the file relative to the working directory,
+// which is where the harness's op resolves it from.
+std::string harness_path(const char* name) {
+  return std::filesystem::relative(data(name)).string();
+}
+
 std::shared_ptr<Mesh> import(const char* name, bool weld = true) {
   kiln::test::TestInputs none;
-  return std::get<std::shared_ptr<Mesh>>(
-      kiln::test::run_op("mesh.import", {{"file", data(name)}, {"weld", weld}}, none, "imp"));
+  return std::get<std::shared_ptr<Mesh>>(kiln::test::run_op(
+      "mesh.import", {{"file", harness_path(name)}, {"weld", weld}}, none, "imp"));
 }
 
 // The OpError that importing `name` gives: it names "file" and contains each
