@@ -165,8 +165,8 @@ ObjMesh parse_obj(std::string_view text, const ReadScope* scope,
       current = std::string(p.remainder());
     } else if (kw == "mtllib") {
       // Material libraries are not read (slots are named, materials are made
-      // in the graph), but one that leaves the project is refused all the
-      // same, so a file cannot probe for paths through kiln.
+      // in the graph), but every path a project names must stay inside it,
+      // read or not: a file naming /etc/passwd is refused, not half-trusted.
       for (std::string_view t = p.token(); !t.empty(); t = p.token()) {
         if (!scope) continue;
         try {

@@ -1,9 +1,8 @@
 // A small, strict Wavefront OBJ reader: polygon meshes only (v, vt, vn, f, o,
-// g, usemtl; s and mtllib are accepted and ignored, though mtllib paths are
-// checked). Written here rather than
-// taken from a library because that subset is a few hundred lines, and a
-// reader of our own can be strict (an unknown statement is an error, not a
-// silent skip) and report every error with its line number.
+// g, usemtl; s and mtllib are accepted and ignored, mtllib paths checked).
+// Written here rather than taken from a library because that subset is a few
+// hundred lines, and a reader of our own can be strict (an unknown statement
+// is an error, not a silent skip) and report every error with its line number.
 #pragma once
 
 #include <cstdint>
