@@ -80,8 +80,11 @@ write("index_overrun.gltf",
       triangle({"byteLength": len(BIN), "uri": data_uri(POSITIONS + struct.pack("<3H", 0, 1, 3)
                                                          + b"\0\0")}))
 glb_doc = triangle({"byteLength": len(BIN)})
-# BIN chunk length 8 bytes longer than the data (tinygltf 2.7 reads past the end).
-write("bin_chunk_overrun.glb", glb(glb_doc, BIN, bin_length_delta=8))
+# BIN chunk length 8 bytes longer than the data, and buffer 0 as long: tinygltf
+# 2.7 alone copies those 8 bytes from past the end of the file (ASan: a
+# heap-buffer-overflow read in LoadFromString).
+write("bin_chunk_overrun.glb",
+      glb(triangle({"byteLength": len(BIN) + 8}), BIN, bin_length_delta=8))
 # Buffer 0 claims more than the BIN chunk holds.
 write("glb_bytelength_lie.glb", glb(triangle({"byteLength": 4096}), BIN))
 # JSON chunk length past the end of the file.
