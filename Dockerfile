@@ -5,6 +5,7 @@
 FROM debian:12
 COPY . /src/kiln
 WORKDIR /src/kiln
-RUN ./build.sh test && cp build/kiln /usr/local/bin/kiln && rm -rf build build-fuzz tests/tools/node_modules
+RUN ./build.sh test && ./build.sh build && cp build/kiln /usr/local/bin/kiln \
+    && rm -rf build build-check tests/tools/node_modules
 WORKDIR /w
 ENTRYPOINT ["/usr/local/bin/kiln"]

@@ -109,7 +109,7 @@ inline kiln::Value run_op(const std::string& op_name, const nlohmann::json& over
   }
   // Unit tests name their files by absolute temporary paths: the whole file
   // system is in scope (the checks themselves are tested in read_scope_test).
-  static const kiln::ReadScope everything("/");
+  static const kiln::ReadScope everything("/", {"/"});
   static const kiln::Limits limits;
   kiln::OpContext ctx(params, inputs, ".", op_id.empty() ? op_name : op_id, everything, limits);
   kiln::Value out = spec->run(ctx);

@@ -266,7 +266,10 @@ TEST(DracoCodec, RefusesGeoBuffersItCannotTake) {
       {nopos, "position"},
       {dynamic, "dynamic"},
   };
-  for (const auto& [g, why] : cases) {
+  for (const auto& c : cases) {
+    // Named, not a structured binding: clang 14 cannot capture those in a lambda.
+    const GeoBuffer& g = c.first;
+    const char* why = c.second;
     PackMeshExport e;
     e.name = "thing";
     e.program = g.program;
