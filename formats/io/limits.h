@@ -17,9 +17,11 @@ struct Limits {
   // Width and height of any texture an op makes or imports.
   int max_texture_side = 8192;
   // Faces of a mesh.subdivide or mesh.multiply result, estimated from the
-  // input and the parameters before the op runs.
+  // input and the parameters before the op runs; also the triangles a glTF
+  // import may produce (nodes can instance one mesh many times).
   uint64_t max_faces = uint64_t(16) << 20;
-  // Size of any one file an op imports (meshes, images, fonts, glTF buffers).
+  // Size of any one file an op imports (meshes, images, fonts, glTF buffers),
+  // and of all the buffers of one glTF together.
   uint64_t max_import_bytes = uint64_t(256) << 20;
   // Ops in a project, its includes counted.
   size_t max_ops = 100000;
