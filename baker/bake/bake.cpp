@@ -1,6 +1,7 @@
 #include "baker/bake/bake.h"
 
 #include <chrono>
+#include <cstdint>
 #include <exception>
 #include <map>
 #include <set>
@@ -9,6 +10,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
+#include <unistd.h>
 
 #include "baker/bake/export_options.h"
 #include "baker/bake/output_bundle.h"
@@ -32,6 +34,15 @@ namespace {
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Limits::max_memory as the evaluator takes it: 0 means half of physical
+// memory (no budget when the system cannot say how much there is).
+uint64_t memory_budget(uint64_t max_memory) {
+  if (max_memory) return max_memory;
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return 0;
+  return uint64_t(pages) * uint64_t(page) / 2;
 }
 
 // Temporaries of outputs older than this were left by a bake that was killed
@@ -217,6 +228,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
     eo.threads = opts.threads;
     eo.cache = opts.cache;
     eo.cancel = opts.cancel;
+    eo.max_memory = memory_budget(graph.limits.max_memory);
     if (opts.on_progress) {
       eo.on_op_start = [&](size_t n, size_t done, size_t total) {
         BakeProgress p;

@@ -3,8 +3,12 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <iterator>
 #include <mutex>
+#include <set>
 #include <stdexcept>
+
+#include <fmt/format.h>
 
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
@@ -12,6 +16,7 @@
 #include "baker/graph/cancel.h"
 #include "baker/graph/derived_cache.h"
 #include "baker/ops/op_context.h"
+#include "baker/ops/registry.h"
 
 namespace kiln {
 
@@ -42,10 +47,13 @@ class Run {
     arena.execute([&] {
       // The sources are decided from the graph, not from the live counters:
       // a task started here may already have made a consumer ready, and
-      // that consumer is started by its producer, not a second time here.
-      for (size_t n = 0; n < g_.nodes.size(); ++n)
-        if (needed_[n] && (g_.nodes[n].inputs.empty() || loaded_[n]))
-          tasks_.run([this, n] { run_node(n); });
+      // that consumer is made ready by its producer, not a second time here.
+      {
+        std::lock_guard lock(report_mutex_);
+        for (size_t n = 0; n < g_.nodes.size(); ++n)
+          if (needed_[n] && (g_.nodes[n].inputs.empty() || loaded_[n])) ready_.insert(n);
+        start_ready();
+      }
       tasks_.wait();
     });
     return finish();
@@ -66,8 +74,14 @@ class Run {
   std::mutex report_mutex_;
   std::vector<OpRunStats> stats_;
   std::vector<EvalError> errors_;
-  size_t live_bytes_ = 0;  // guarded by report_mutex_
+  size_t live_bytes_ = 0;  // guarded by report_mutex_, as is what follows
   size_t peak_bytes_ = 0;
+  // Ops whose inputs are all there, not yet started: the lowest node first,
+  // so that a tight budget admits them in an order independent of timing.
+  std::set<size_t> ready_;
+  size_t running_ = 0;
+  uint64_t reserved_ = 0;           // estimates of the running ops
+  std::vector<uint64_t> estimate_;  // of each started op, set when it starts
   size_t done_ = 0;
   size_t total_ = 0;
 
@@ -96,6 +110,7 @@ class Run {
       }
       for (size_t in : g_.nodes[n].inputs) needed_[in] = 1;
     }
+    estimate_.assign(n_nodes, 0);
     pending_ = std::vector<std::atomic<int>>(n_nodes);
     consumers_.assign(n_nodes, {});
     for (size_t n = 0; n < n_nodes; ++n) {
@@ -159,8 +174,87 @@ class Run {
 
   bool cancelled() const { return opts_.cancel && opts_.cancel->load(); }
 
-  void run_node(size_t n) {
-    if (failed_ || cancelled()) return;
+  static std::string mib(uint64_t bytes) {
+    return fmt::format("{:.3f} MiB", double(bytes) / double(uint64_t(1) << 20));
+  }
+
+  // What starting op n adds to the live results. Taken before it runs, so
+  // from what is known then: a cached result's own size, else the op's
+  // OpSpec::estimate of its parameters and inputs (default: the largest
+  // input, as most ops transform one; see largest_input_estimate). An op
+  // that works in place is charged for its input and its result at once,
+  // which is also how run_node counts it when it ends.
+  uint64_t estimate(size_t n) const {
+    if (loaded_[n]) return value_bytes(loaded_[n]->value);
+    const GraphNode& node = g_.nodes[n];
+    std::vector<uint64_t> in;
+    in.reserve(node.inputs.size());
+    // The producers have ended and published bytes under report_mutex_.
+    for (size_t p : node.inputs) in.push_back(slots_[p].bytes);
+    if (node.spec->estimate) {
+      try {
+        return node.spec->estimate(node.params, in);
+      } catch (const std::exception&) {
+        // A broken estimate is the op's bug, not the bake's: fall back.
+      }
+    }
+    return largest_input_estimate(node.params, in);
+  }
+
+  // Starts the ready ops the budget admits. With nothing running and none
+  // admitted, the first cannot fit even alone: it fails, or the evaluation
+  // would wait forever. Called with report_mutex_ held.
+  void start_ready() {
+    if (failed_ || cancelled()) {
+      ready_.clear();
+      return;
+    }
+    const uint64_t budget = opts_.max_memory;
+    for (auto it = ready_.begin(); it != ready_.end();) {
+      const size_t n = *it;
+      const uint64_t est = budget ? estimate(n) : 0;
+      if (budget && live_bytes_ + reserved_ + est > budget) {
+        if (running_ == 0 && it == ready_.begin()) {
+          std::string msg = "needs about ";
+          msg += mib(est);
+          msg += " for its result beside the ";
+          msg += mib(live_bytes_);
+          msg += " of results held, over the --max-memory budget of ";
+          msg += mib(budget);
+          // Another ready op may still fit and free some: fail only when none do.
+          bool another_fits = false;
+          for (auto j = std::next(it); j != ready_.end() && !another_fits; ++j)
+            another_fits = live_bytes_ + estimate(*j) <= budget;
+          if (!another_fits) {
+            fail_locked(EvalError{n, "", std::move(msg)});
+            ready_.clear();
+            return;
+          }
+        }
+        ++it;
+        continue;
+      }
+      it = ready_.erase(it);
+      ++running_;
+      reserved_ += est;
+      estimate_[n] = est;
+      tasks_.run([this, n] {
+        const bool ok = run_node(n);
+        std::lock_guard lock(report_mutex_);
+        --running_;
+        reserved_ -= estimate_[n];
+        if (ok)
+          for (size_t c : consumers_[n])
+            if (--pending_[c] == 0) ready_.insert(c);
+        start_ready();
+      });
+    }
+  }
+
+  // Runs op n and publishes its result; false when it did not (failed,
+  // cancelled), so that its consumers are not made ready.
+  bool run_node(size_t n) {
+    if (failed_ || cancelled()) return false;
     const GraphNode& node = g_.nodes[n];
     if (opts_.on_op_start) {
       std::lock_guard lock(report_mutex_);
@@ -210,10 +304,10 @@ class Run {
         if (--slots_[p].running_consumers == 0 && !slots_[p].root) slots_[p].derived.clear();
       // An op that ends once the flag is set may have been stopped by it:
       // neither what it made nor its error can be trusted.
-      if (cancelled()) return;
+      if (cancelled()) return false;
       if (error) {
         fail(std::move(*error));
-        return;
+        return false;
       }
       // Stored before any consumer can take the value and change it in place.
       if (opts_.cache) opts_.cache->store(node.hash, CachedResult{out, log});
@@ -232,18 +326,30 @@ class Run {
       // is charged twice for a moment, so the peak errs on the high side.
       live_bytes_ += bytes;
       peak_bytes_ = std::max(peak_bytes_, live_bytes_);
+      // The estimate fell short: stop here rather than grow past the budget.
+      if (opts_.max_memory && live_bytes_ > opts_.max_memory) {
+        std::string msg = "its result of ";
+        msg += mib(bytes);
+        msg += " took the results held to ";
+        msg += mib(live_bytes_);
+        msg += ", over the --max-memory budget of ";
+        msg += mib(opts_.max_memory);
+        fail_locked(EvalError{n, "", std::move(msg)});
+      }
       live_bytes_ -= freed_bytes;
       stats_.push_back({n, ms, bytes, live_bytes_, std::move(log), cached});
       ++done_;
       if (opts_.on_op_done) opts_.on_op_done(stats_.back(), done_, total_);
     }
-    for (size_t c : consumers_[n])
-      if (--pending_[c] == 0) tasks_.run([this, c] { run_node(c); });
+    return !failed_;
   }
 
   void fail(EvalError error) {
-    failed_ = true;
     std::lock_guard lock(report_mutex_);
+    fail_locked(std::move(error));
+  }
+  void fail_locked(EvalError error) {
+    failed_ = true;
     errors_.push_back(std::move(error));
   }
 

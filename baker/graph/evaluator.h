@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -58,6 +59,13 @@ struct EvalOptions {
   // (baker/graph/cancel.h) stop early, and results of ops that end from then
   // on are discarded: neither stored nor used. Null: never.
   const std::atomic<bool>* cancel = nullptr;
+  // Bytes the live results may hold at once (--max-memory); 0: no budget.
+  // An op starts only when the live results, the estimates of the running
+  // ops and its own estimate (OpSpec::estimate) fit, or when nothing else
+  // runs; an op that cannot fit even alone fails, and so does one whose
+  // result takes the live results over the budget. Results never depend on
+  // it; whether a tight budget suffices may depend on the order ops ran in.
+  uint64_t max_memory = 0;
 };
 
 struct EvalError {
@@ -70,7 +78,7 @@ struct EvalResult {
   std::vector<Value> roots;       // one per requested root, empty on error
   std::vector<OpRunStats> stats;  // ops that ran, in node order
   std::vector<EvalError> errors;  // in node order
-  size_t peak_bytes = 0;          // most result memory live at once
+  size_t peak_bytes = 0;          // most result memory live at once (<= a met max_memory)
   size_t ops_needed = 0;
   // The cancel flag stopped the evaluation: roots is empty, and errors holds
   // only failures of ops that ended before it was seen.

@@ -68,6 +68,12 @@ ParamSpec ParamSpec::Path(std::string name, std::string def, std::string doc) {
   return {std::move(name), ParamType::File, std::move(def), {}, {}, {}, std::move(doc)};
 }
 
+uint64_t largest_input_estimate(const nlohmann::json&, std::span<const uint64_t> input_bytes) {
+  uint64_t most = 0;
+  for (uint64_t b : input_bytes) most = std::max(most, b);
+  return most;
+}
+
 const ParamSpec* OpSpec::find_param(std::string_view n) const {
   for (const ParamSpec& p : params)
     if (p.name == n) return &p;

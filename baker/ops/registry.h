@@ -2,9 +2,11 @@
 // output and parameters in one registration beside its implementation.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -55,6 +57,18 @@ struct InputSpec {
 
 using OpRun = std::function<Value(OpContext&)>;
 
+// Bytes an op's result will hold, from its parameters (validated, defaults
+// filled in) and the bytes of its inputs' results: what the evaluator
+// charges an op against --max-memory before starting it (EvalOptions).
+using OpEstimate =
+    std::function<uint64_t(const nlohmann::json& params, std::span<const uint64_t> input_bytes)>;
+
+// The default estimate: the largest input. Most ops transform an input into
+// a result of about its size; generators (no inputs) estimate 0 unless they
+// declare their own.
+uint64_t largest_input_estimate(const nlohmann::json& params,
+                                std::span<const uint64_t> input_bytes);
+
 struct OpSpec {
   std::string name;  // "texture.perlin"
   int version = 1;   // bump whenever the output for the same inputs changes
@@ -63,6 +77,9 @@ struct OpSpec {
   ValueType output = ValueType::texture;
   std::vector<ParamSpec> params;
   OpRun run;
+  // Null: largest_input_estimate. Ops whose result size follows from their
+  // parameters (a texture's width and height) say so here.
+  OpEstimate estimate;
 
   const ParamSpec* find_param(std::string_view name) const;
   // Index into `inputs`, or -1.

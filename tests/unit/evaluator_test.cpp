@@ -14,6 +14,7 @@
 #include <memory>
 #include <mutex>
 #include <set>
+#include <span>
 #include <string>
 #include <thread>
 #include <vector>
@@ -310,6 +311,40 @@ const OpRegistration observe_reg{test_op("test.observe", "Notes how many derived
                                          run_observe)};
 const OpRegistration cancel_reg{test_op("test.cancel", "Sets the cancel flag.",
                                         {{"in", ValueType::texture, true, true}}, {}, run_cancel)};
+// A side x side texture of `value` plus the first channel of each input; it
+// declares its result size (OpSpec::estimate) and counts concurrent runs.
+Value run_sized(OpContext& ctx) {
+  Tracker& t = tracker();
+  const int now = ++t.running;
+  int seen = t.max_running.load();
+  while (now > seen && !t.max_running.compare_exchange_weak(seen, now)) {
+  }
+  // A chance for a peer to overlap, were the budget to allow it.
+  std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  const int side = ctx.param_int("side");
+  auto tex = std::make_shared<Texture>(side, side);
+  int value = ctx.param_int("value");
+  for (size_t i = 0; i < ctx.input_count(); ++i) value += ctx.input_as<Texture>(i).rgba.at(0);
+  for (uint16_t& v : tex->rgba) v = uint16_t(value);
+  --t.running;
+  record_result(ctx.op_id(), tex);
+  return tex;
+}
+
+OpSpec sized_spec() {
+  OpSpec s =
+      test_op("test.sized", "A side x side texture of `value` plus its inputs' first texels.",
+              {{"in", ValueType::texture, true, true}},
+              {ParamSpec::Integer("value", 0, 0, 65535, "Every channel, before the inputs."),
+               ParamSpec::Integer("side", 1, 1, 64, "Width and height.")},
+              run_sized);
+  s.estimate = [](const nlohmann::json& params, std::span<const uint64_t>) {
+    const uint64_t side = params.at("side").get<uint64_t>();
+    return side * side * 4 * sizeof(uint16_t);
+  };
+  return s;
+}
+const OpRegistration sized_reg{sized_spec()};
 const OpRegistration spin_reg{
     test_op("test.spin", "A long parallel loop that sets the cancel flag as it starts.", {},
             {ParamSpec::Integer("iterations", 1, 1, 100000, "Steps of 5 ms.")}, run_spin)};
@@ -1196,6 +1231,103 @@ TEST_F(Evaluator, ReportsResultAndLiveMemory) {
       EXPECT_EQ(it->live_bytes, st.live_bytes);
     }
     EXPECT_EQ(t.reported.back().live_bytes, big_bytes + small_bytes);
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Memory budget.
+
+// Four 512-byte sources, each reduced to one texel, then summed: a 600-byte
+// budget holds one source and a few texels, so no two sources may be live
+// or running at once.
+const char* kBudgetOps = R"([
+  {"id": "s1", "op": "test.sized", "params": {"value": 1, "side": 8}},
+  {"id": "s2", "op": "test.sized", "params": {"value": 2, "side": 8}},
+  {"id": "s3", "op": "test.sized", "params": {"value": 3, "side": 8}},
+  {"id": "s4", "op": "test.sized", "params": {"value": 4, "side": 8}},
+  {"id": "t1", "op": "test.sized", "in": ["s1"], "params": {"value": 10}},
+  {"id": "t2", "op": "test.sized", "in": ["s2"], "params": {"value": 20}},
+  {"id": "t3", "op": "test.sized", "in": ["s3"], "params": {"value": 30}},
+  {"id": "t4", "op": "test.sized", "in": ["s4"], "params": {"value": 40}},
+  {"id": "j", "op": "test.sized", "in": ["t1", "t2", "t3", "t4"], "params": {"value": 100}}
+])";
+
+EvalResult run_budget(const Graph& g, const std::vector<size_t>& roots, int threads,
+                      uint64_t max_memory) {
+  EvalOptions opts;
+  opts.threads = threads;
+  opts.max_memory = max_memory;
+  return evaluate(g, roots, opts);
+}
+
+TEST_F(Evaluator, TightBudgetRunsOneOpAtATimeWithTheSameResults) {
+  tbb::global_control allow(tbb::global_control::max_allowed_parallelism,
+                            size_t(std::max(2, tbb::info::default_concurrency())));
+  auto b = build(kBudgetOps);
+  const std::vector<size_t> roots = b->nodes({"j", "t2"});
+  EvalResult free_run = run_budget(b->graph, roots, 2, 0);
+  ASSERT_TRUE(free_run.errors.empty()) << describe(free_run);
+  ASSERT_EQ(free_run.roots.size(), 2u);
+  EXPECT_EQ(first_channel(free_run.roots[0]), 210);  // 100 + 11 + 22 + 33 + 44
+  EXPECT_EQ(first_channel(free_run.roots[1]), 22);
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    tracker().reset();
+    EvalResult r = run_budget(b->graph, roots, threads, 600);
+    ASSERT_TRUE(r.errors.empty()) << describe(r);
+    ASSERT_EQ(r.roots.size(), 2u);
+    for (size_t i = 0; i < roots.size(); ++i)
+      EXPECT_EQ(tex(r.roots[i]).rgba, tex(free_run.roots[i]).rgba);
+    EXPECT_LE(r.peak_bytes, 600u);
+    EXPECT_GE(r.peak_bytes, 512u);
+    EXPECT_EQ(tracker().max_running.load(), 1);
+    EXPECT_EQ(r.stats.size(), b->graph.nodes.size());
+  }
+}
+
+TEST_F(Evaluator, BudgetThatFitsEveryOpLetsThemRunSideBySide) {
+  auto b = build(kBudgetOps);
+  for (uint64_t budget : {uint64_t(4096), uint64_t(1) << 40}) {
+    tracker().reset();
+    EvalResult r = run_budget(b->graph, b->nodes({"j"}), 2, budget);
+    ASSERT_TRUE(r.errors.empty()) << describe(r);
+    ASSERT_EQ(r.roots.size(), 1u);
+    EXPECT_EQ(first_channel(r.roots[0]), 210);
+    EXPECT_LE(r.peak_bytes, budget);
+  }
+}
+
+TEST_F(Evaluator, OpWhoseEstimateCannotFitAloneFailsNamingTheBudget) {
+  auto b = build(kBudgetOps);
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    tracker().reset();
+    EvalResult r = run_budget(b->graph, b->nodes({"j"}), threads, 500);
+    ASSERT_EQ(r.errors.size(), 1u) << describe(r);
+    EXPECT_EQ(r.errors[0].node, b->node("s1"));  // the first of the ready ones
+    EXPECT_NE(r.errors[0].message.find("--max-memory"), std::string::npos) << describe(r);
+    EXPECT_NE(r.errors[0].message.find("MiB"), std::string::npos) << describe(r);
+    EXPECT_TRUE(r.roots.empty());
+    EXPECT_TRUE(ran_ids().empty());  // refused before it ran
+  }
+}
+
+TEST_F(Evaluator, ResultOverTheBudgetFailsTheEvaluation) {
+  // test.source declares no estimate (its default, the largest input, is 0),
+  // so the 2 KiB result is only seen once made.
+  auto b = build(R"([
+    {"id": "big", "op": "test.source", "params": {"value": 1, "side": 16}},
+    {"id": "i", "op": "test.inplace", "in": ["big"]}
+  ])");
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    tracker().reset();
+    EvalResult r = run_budget(b->graph, b->nodes({"i"}), threads, 1024);
+    ASSERT_EQ(r.errors.size(), 1u) << describe(r);
+    EXPECT_EQ(r.errors[0].node, b->node("big"));
+    EXPECT_NE(r.errors[0].message.find("--max-memory"), std::string::npos) << describe(r);
+    EXPECT_TRUE(r.roots.empty());
+    EXPECT_EQ(ran_ids(), std::set<std::string>{"big"});  // nothing downstream started
   }
 }
 
