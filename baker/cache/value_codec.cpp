@@ -143,9 +143,10 @@ struct Reader {
 
 // Why decode would reject the texture, or empty.
 std::string texture_error(const Texture& t) {
-  if (t.width < 0 || t.height < 0 || t.width > kMaxTextureSide || t.height > kMaxTextureSide)
+  if (t.width < 0 || t.height < 0 || t.width > kTextureSideCeiling ||
+      t.height > kTextureSideCeiling)
     return "texture size " + std::to_string(t.width) + "x" + std::to_string(t.height) +
-           " is outside 0.." + std::to_string(kMaxTextureSide);
+           " is outside 0.." + std::to_string(kTextureSideCeiling);
   if (t.rgba.size() != size_t(t.width) * size_t(t.height) * 4)
     return "texture " + std::to_string(t.width) + "x" + std::to_string(t.height) + " holds " +
            str(t.rgba.size()) + " channels, not width * height * 4";
@@ -248,9 +249,9 @@ std::shared_ptr<Texture> read_texture(Reader& r) {
   auto t = std::make_shared<Texture>();
   const uint32_t width = r.u32("texture width");
   const uint32_t height = r.u32("texture height");
-  if (width > uint32_t(kMaxTextureSide) || height > uint32_t(kMaxTextureSide))
+  if (width > uint32_t(kTextureSideCeiling) || height > uint32_t(kTextureSideCeiling))
     fail("texture size " + str(width) + "x" + str(height) + " is outside 0.." +
-         str(kMaxTextureSide));
+         str(kTextureSideCeiling));
   t->width = int(width);
   t->height = int(height);
   t->storage.format = StorageFormat(r.u8("texture storage format"));

@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "baker/graph/value.h"
+#include "formats/io/limits.h"
 
 namespace kiln {
 
@@ -46,8 +47,11 @@ inline constexpr uint8_t kValueCodecVersion = 1;
 // Bytes before the zstd frame.
 inline constexpr size_t kValueHeaderSize = 25;
 
-// Largest uncompressed payload either side accepts (4 GiB).
-inline constexpr uint64_t kMaxValuePayload = uint64_t(4) << 30;
+// Largest uncompressed payload either side accepts: a texture of
+// kTextureSideCeiling per side (8 GiB of pixels) with room to spare for its
+// header, so that whatever a bake can make can also be cached.
+inline constexpr uint64_t kMaxValuePayload =
+    uint64_t(kTextureSideCeiling) * uint64_t(kTextureSideCeiling) * 8 + (uint64_t(1) << 20);
 
 // zstd level of the payload. The cache is written and read within bakes, so
 // speed wins over size: level 3 takes about 1.4x (meshes) to 2.2x (noise
@@ -72,7 +76,7 @@ std::vector<uint8_t> encode_value(const Value& v);
 // The value back; throws ValueCodecError on anything malformed, never crashes
 // or allocates more than the input can decompress to. The checksum is verified
 // before parsing, and meshes must pass mesh_consistency_error, textures have
-// width * height * 4 channels and sides up to kMaxTextureSide.
+// width * height * 4 channels and sides up to kTextureSideCeiling.
 Value decode_value(std::span<const uint8_t> bytes);
 
 }  // namespace kiln

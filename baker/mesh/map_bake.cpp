@@ -15,6 +15,7 @@
 #include "baker/mesh/normals.h"
 #include "baker/mesh/tangents.h"
 #include "baker/mesh/triangulate.h"
+#include "formats/io/limits.h"
 
 namespace kiln {
 namespace {
@@ -354,9 +355,12 @@ uint64_t map_bake_ray_budget(const MapBakeOptions& o) {
 
 Texture bake_map(const Mesh& low, const Mesh* cage, const std::vector<const Mesh*>& high,
                  const RayScene& scene, const MapBakeOptions& o, MapBakeStats* stats) {
-  if (o.width < 1 || o.height < 1 || o.width > kMaxTextureSide || o.height > kMaxTextureSide)
-    throw std::invalid_argument("bake resolution must be 1 to " + std::to_string(kMaxTextureSide) +
-                                " texels per side");
+  // The bake's own --max-texture-side is the op's to check; this is the
+  // ceiling no override passes.
+  if (o.width < 1 || o.height < 1 || o.width > kTextureSideCeiling ||
+      o.height > kTextureSideCeiling)
+    throw std::invalid_argument("bake resolution must be 1 to " +
+                                std::to_string(kTextureSideCeiling) + " texels per side");
   if (o.samples < 1) throw std::invalid_argument("a bake needs at least one sample per texel");
   if (o.rays < 1) throw std::invalid_argument("a bake needs at least one ray per sample");
   if (!(o.frontal_distance >= 0.0f) || !(o.rear_distance >= 0.0f) ||

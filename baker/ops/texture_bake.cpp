@@ -10,6 +10,7 @@
 #include "baker/mesh/ray_scene.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "baker/ops/texture_params.h"
 
 namespace kiln {
 namespace {
@@ -22,8 +23,8 @@ Value run_bake(OpContext& ctx) {
   MapBakeOptions o;
   const std::string map = ctx.param_string("map");
   if (!parse_bake_map(map, o.map)) throw OpError("map", "unknown map '" + map + "'");
-  o.width = ctx.param_int("width");
-  o.height = ctx.param_int("height");
+  o.width = texture_side(ctx, "width");
+  o.height = texture_side(ctx, "height");
   o.frontal_distance = ctx.param_float("frontal_distance");
   o.rear_distance = ctx.param_float("rear_distance");
   o.samples = ctx.param_int("samples");
@@ -88,8 +89,8 @@ OpSpec bake_spec() {
       ParamSpec::Choice("map", {"ao", "normal", "height", "thickness", "bent_normal"}, "normal",
                         "normal and bent_normal: RGB = 0.5 + 0.5 * tangent-space vector; ao, "
                         "height, thickness: grey. A = 1."),
-      ParamSpec::Integer("width", 512, 1, kMaxTextureSide, "Width in texels."),
-      ParamSpec::Integer("height", 512, 1, kMaxTextureSide, "Height in texels."),
+      side_spec("width", 512, 1, "Width in texels."),
+      side_spec("height", 512, 1, "Height in texels."),
       ParamSpec::Real("frontal_distance", 0.1, 0.0, 1e6,
                       "Rays start this far above the low surface along its normal (no cage)."),
       ParamSpec::Real("rear_distance", 0.1, 0.0, 1e6,
@@ -114,6 +115,7 @@ OpSpec bake_spec() {
                       "offset with a cage)."),
   };
   s.run = run_bake;
+  s.estimate = texture_estimate;
   return s;
 }
 

@@ -4,13 +4,14 @@
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "baker/ops/texture_params.h"
 #include "baker/texture/perlin.h"
 
 namespace kiln {
 namespace {
 
 Value run_flat(OpContext& ctx) {
-  auto tex = std::make_shared<Texture>(ctx.param_int("width"), ctx.param_int("height"));
+  auto tex = std::make_shared<Texture>(texture_side(ctx, "width"), texture_side(ctx, "height"));
   const glm::vec4 c = ctx.param_color("color");
   const uint16_t px[4] = {to_unorm16(c.r), to_unorm16(c.g), to_unorm16(c.b), to_unorm16(c.a)};
   for (size_t i = 0; i < tex->rgba.size(); i += 4) std::copy(px, px + 4, &tex->rgba[i]);
@@ -24,11 +25,12 @@ OpSpec flat_spec() {
   s.doc = "A texture filled with one colour.";
   s.output = ValueType::texture;
   s.params = {
-      ParamSpec::Integer("width", 256, 1, kMaxTextureSide, "Width in pixels."),
-      ParamSpec::Integer("height", 256, 1, kMaxTextureSide, "Height in pixels."),
+      side_spec("width", 256, 1, "Width in pixels."),
+      side_spec("height", 256, 1, "Height in pixels."),
       ParamSpec::Rgba("color", glm::vec4(1.0f), "Fill colour (sRGB-encoded RGBA)."),
   };
   s.run = run_flat;
+  s.estimate = texture_estimate;
   return s;
 }
 
@@ -42,8 +44,8 @@ PerlinMode perlin_mode(const std::string& name) {
 
 Value run_perlin(OpContext& ctx) {
   PerlinParams p;
-  p.width = ctx.param_int("width");
-  p.height = ctx.param_int("height");
+  p.width = texture_side(ctx, "width");
+  p.height = texture_side(ctx, "height");
   p.frequency = ctx.param_int("frequency");
   p.octaves = ctx.param_int("octaves");
   p.persistence = ctx.param_float("persistence");
@@ -63,8 +65,8 @@ OpSpec perlin_spec() {
   s.doc = "Seamlessly tiling fractal gradient noise, mapped between two colours.";
   s.output = ValueType::texture;
   s.params = {
-      ParamSpec::Integer("width", 256, 1, kMaxTextureSide, "Width in pixels."),
-      ParamSpec::Integer("height", 256, 1, kMaxTextureSide, "Height in pixels."),
+      side_spec("width", 256, 1, "Width in pixels."),
+      side_spec("height", 256, 1, "Height in pixels."),
       ParamSpec::Integer("frequency", 4, 1, 256,
                          "Noise cells per side in the first octave (whole, so the texture tiles)."),
       ParamSpec::Integer("octaves", 4, 1, 12, "Noise layers, each of twice the frequency."),
@@ -80,6 +82,7 @@ OpSpec perlin_spec() {
       ParamSpec::Rgba("color_b", glm::vec4(1.0f), "Colour at value 1 (sRGB)."),
   };
   s.run = run_perlin;
+  s.estimate = texture_estimate;
   return s;
 }
 

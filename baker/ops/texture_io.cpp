@@ -1,4 +1,5 @@
 // Textures from outside the graph: texture.text and texture.import.
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
@@ -6,6 +7,7 @@
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "baker/ops/texture_params.h"
 #include "baker/texture/import.h"
 #include "baker/texture/text.h"
 
@@ -18,8 +20,8 @@ constexpr const char* kDefaultFont = "/usr/share/fonts/truetype/dejavu/DejaVuSan
 
 Value run_text(OpContext& ctx) {
   TextParams p;
-  p.width = ctx.param_int("width");
-  p.height = ctx.param_int("height");
+  p.width = texture_side(ctx, "width");
+  p.height = texture_side(ctx, "height");
   p.text = ctx.param_string("text");
   p.font = ctx.param_file("font");
   p.size = ctx.param_int("size");
@@ -29,6 +31,18 @@ Value run_text(OpContext& ctx) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(p.font, ec))
     throw OpError("font", "font file \"" + p.font.string() + "\" does not exist");
+  // FreeType reads the whole file: a size cap like any other import's.
+  const uintmax_t font_bytes = std::filesystem::file_size(p.font, ec);
+  if (!ec && font_bytes > ctx.limits().max_import_bytes) {
+    std::string msg = "font file \"";
+    msg += p.font.string();
+    msg += "\" is ";
+    msg += std::to_string(font_bytes);
+    msg += " bytes, over the limit of ";
+    msg += std::to_string(ctx.limits().max_import_bytes);
+    msg += " bytes; --max-import-bytes raises it";
+    throw OpError("font", msg);
+  }
   try {
     return std::make_shared<Texture>(render_text_texture(p));
   } catch (const std::runtime_error& e) {
@@ -46,8 +60,8 @@ OpSpec text_spec() {
   s.doc = "A line of text in a TrueType/OpenType font over a background colour.";
   s.output = ValueType::texture;
   s.params = {
-      ParamSpec::Integer("width", 256, 1, kMaxTextureSide, "Width in pixels."),
-      ParamSpec::Integer("height", 256, 1, kMaxTextureSide, "Height in pixels."),
+      side_spec("width", 256, 1, "Width in pixels."),
+      side_spec("height", 256, 1, "Height in pixels."),
       ParamSpec::Text("text", "kiln", "The text (UTF-8), on one line."),
       ParamSpec::Path("font", kDefaultFont,
                       "Font file, relative to the project file (default: DejaVu Sans)."),
@@ -58,13 +72,14 @@ OpSpec text_spec() {
       ParamSpec::Rgba("background", glm::vec4(0.0f, 0.0f, 0.0f, 1.0f), "Background colour (sRGB)."),
   };
   s.run = run_text;
+  s.estimate = texture_estimate;
   return s;
 }
 
 Value run_import(OpContext& ctx) {
   const std::filesystem::path file = ctx.param_file("file");
   try {
-    return std::make_shared<Texture>(import_image(file));
+    return std::make_shared<Texture>(import_image(file, ctx.limits()));
   } catch (const std::runtime_error& e) {
     throw OpError("file", e.what());
   }

@@ -5,6 +5,7 @@
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "baker/ops/texture_params.h"
 #include "baker/texture/bricks.h"
 #include "baker/texture/cells.h"
 #include "baker/texture/dots.h"
@@ -15,10 +16,10 @@ namespace kiln {
 namespace {
 
 ParamSpec width_param() {
-  return ParamSpec::Integer("width", 256, 1, kMaxTextureSide, "Width in pixels.");
+  return side_spec("width", 256, 1, "Width in pixels.");
 }
 ParamSpec height_param() {
-  return ParamSpec::Integer("height", 256, 1, kMaxTextureSide, "Height in pixels.");
+  return side_spec("height", 256, 1, "Height in pixels.");
 }
 ParamSpec seed_param(const char* doc) {
   return ParamSpec::Integer("seed", 0, 0, 2147483647, doc);
@@ -34,8 +35,8 @@ GradientMode gradient_mode(const std::string& name) {
 
 Value run_gradient(OpContext& ctx) {
   GradientParams p;
-  p.width = ctx.param_int("width");
-  p.height = ctx.param_int("height");
+  p.width = texture_side(ctx, "width");
+  p.height = texture_side(ctx, "height");
   p.mode = gradient_mode(ctx.param_string("mode"));
   p.angle = ctx.param_float("angle");
   p.repeat = ctx.param_int("repeat");
@@ -67,6 +68,7 @@ OpSpec gradient_spec() {
       ParamSpec::Rgba("color_b", glm::vec4(1.0f), "Colour at value 1 (sRGB)."),
   };
   s.run = run_gradient;
+  s.estimate = texture_estimate;
   return s;
 }
 
@@ -80,8 +82,8 @@ CellsMode cells_mode(const std::string& name) {
 
 Value run_cells(OpContext& ctx) {
   CellsParams p;
-  p.width = ctx.param_int("width");
-  p.height = ctx.param_int("height");
+  p.width = texture_side(ctx, "width");
+  p.height = texture_side(ctx, "height");
   p.points = ctx.param_int("points");
   p.seed = uint32_t(ctx.param_int("seed"));
   p.min_distance = ctx.param_float("min_distance");
@@ -116,13 +118,14 @@ OpSpec cells_spec() {
       ParamSpec::Rgba("color_b", glm::vec4(1.0f), "Colour at value 1 (sRGB)."),
   };
   s.run = run_cells;
+  s.estimate = texture_estimate;
   return s;
 }
 
 Value run_dots(OpContext& ctx) {
   DotsParams p;
-  p.width = ctx.param_int("width");
-  p.height = ctx.param_int("height");
+  p.width = texture_side(ctx, "width");
+  p.height = texture_side(ctx, "height");
   p.count = ctx.param_int("count");
   p.seed = uint32_t(ctx.param_int("seed"));
   const glm::vec2 radius = ctx.param_vec2("radius");
@@ -156,13 +159,14 @@ OpSpec dots_spec() {
       ParamSpec::Rgba("color", glm::vec4(1.0f), "Colour of the dots (sRGB)."),
   };
   s.run = run_dots;
+  s.estimate = texture_estimate;
   return s;
 }
 
 Value run_bricks(OpContext& ctx) {
   BricksParams p;
-  p.width = ctx.param_int("width");
-  p.height = ctx.param_int("height");
+  p.width = texture_side(ctx, "width");
+  p.height = texture_side(ctx, "height");
   p.count_x = ctx.param_int("count_x");
   p.count_y = ctx.param_int("count_y");
   p.joint = ctx.param_float("joint");
@@ -198,6 +202,7 @@ OpSpec bricks_spec() {
       ParamSpec::Rgba("joint_color", glm::vec4(0.75f, 0.73f, 0.7f, 1.0f), "Mortar colour (sRGB)."),
   };
   s.run = run_bricks;
+  s.estimate = texture_estimate;
   return s;
 }
 
@@ -209,8 +214,8 @@ GlowShape glow_shape(const std::string& name) {
 
 Value run_glow(OpContext& ctx) {
   GlowParams p;
-  p.width = ctx.param_int("width");
-  p.height = ctx.param_int("height");
+  p.width = texture_side(ctx, "width");
+  p.height = texture_side(ctx, "height");
   p.center = ctx.param_vec2("center");
   p.radii = ctx.param_vec2("radii");
   p.power = ctx.param_float("power");
@@ -242,6 +247,7 @@ OpSpec glow_spec() {
       ParamSpec::Rgba("color", glm::vec4(1.0f), "Colour at the centre (sRGB)."),
   };
   s.run = run_glow;
+  s.estimate = texture_estimate;
   return s;
 }
 

@@ -30,8 +30,8 @@ Value run_transform(OpContext& ctx) {
   p.scale = ctx.param_vec2("scale");
   p.offset = ctx.param_vec2("offset");
   p.centre = ctx.param_vec2("centre");
-  p.width = ctx.param_int("width");
-  p.height = ctx.param_int("height");
+  p.width = texture_side(ctx, "width");
+  p.height = texture_side(ctx, "height");
   p.edges = edges_param(ctx);
   p.filter = filter_param(ctx);
   return std::make_shared<Texture>(transform_texture(ctx.input_as<Texture>(0), p));
@@ -52,14 +52,13 @@ OpSpec transform_spec() {
       ParamSpec::Vector2("offset", {0.0f, 0.0f}, -16.0, 16.0,
                          "Movement in texture units (1 = the texture's width or height)."),
       centre_spec("Fixed point of rotation and scale, in texture units."),
-      ParamSpec::Integer("width", 0, 0, kMaxTextureSide,
-                         "Output width in pixels; 0 keeps the input's width."),
-      ParamSpec::Integer("height", 0, 0, kMaxTextureSide,
-                         "Output height in pixels; 0 keeps the input's height."),
+      side_spec("width", 0, 0, "Output width in pixels; 0 keeps the input's width."),
+      side_spec("height", 0, 0, "Output height in pixels; 0 keeps the input's height."),
       edges_spec(),
       filter_spec(),
   };
   s.run = run_transform;
+  s.estimate = texture_estimate;
   return s;
 }
 
@@ -188,9 +187,10 @@ OpSpec paste_spec() {
 Value run_resize(OpContext& ctx) {
   const std::string filter = ctx.param_string("filter");
   if (!is_resize_filter(filter)) throw OpError("filter", "unknown filter '" + filter + "'");
+  const int width = texture_side(ctx, "width"), height = texture_side(ctx, "height");
   try {
-    return std::make_shared<Texture>(resize_texture(
-        ctx.input_as<Texture>(0), ctx.param_int("width"), ctx.param_int("height"), filter));
+    return std::make_shared<Texture>(
+        resize_texture(ctx.input_as<Texture>(0), width, height, filter));
   } catch (const std::runtime_error& e) {
     throw OpError("", e.what());
   }
@@ -204,13 +204,14 @@ OpSpec resize_spec() {
   s.inputs = {InputSpec{"in", ValueType::texture}};
   s.output = ValueType::texture;
   s.params = {
-      ParamSpec::Integer("width", 256, 1, kMaxTextureSide, "Output width in pixels."),
-      ParamSpec::Integer("height", 256, 1, kMaxTextureSide, "Output height in pixels."),
+      side_spec("width", 256, 1, "Output width in pixels."),
+      side_spec("height", 256, 1, "Output height in pixels."),
       ParamSpec::Choice(
           "filter", std::vector<std::string>(std::begin(kResizeFilters), std::end(kResizeFilters)),
           "lanczos3", "Reconstruction filter: box, triangle, gaussian, lanczos3, blackman-harris."),
   };
   s.run = run_resize;
+  s.estimate = texture_estimate;
   return s;
 }
 

@@ -1,6 +1,7 @@
 #include "baker/texture/import.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -19,11 +20,21 @@ namespace {
 
 }  // namespace
 
-Texture import_image(const std::filesystem::path& path) {
+Texture import_image(const std::filesystem::path& path, const Limits& limits) {
   namespace OIIO = OIIO_NAMESPACE;
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) fail(path, "file does not exist");
   if (!std::filesystem::is_regular_file(path, ec)) fail(path, "not a regular file");
+  const uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) fail(path, "cannot read its size: " + ec.message());
+  if (size > limits.max_import_bytes) {
+    std::string msg = "the file is ";
+    msg += std::to_string(size);
+    msg += " bytes, over the limit of ";
+    msg += std::to_string(limits.max_import_bytes);
+    msg += " bytes; --max-import-bytes raises it";
+    fail(path, msg);
+  }
   // Without this the PNG and TIFF readers premultiply colour by alpha.
   OIIO::ImageSpec config;
   config.attribute("oiio:UnassociatedAlpha", 1);
@@ -35,10 +46,14 @@ Texture import_image(const std::filesystem::path& path) {
   const OIIO::ImageSpec& spec = in->spec();
   const int w = spec.width, h = spec.height, nc = spec.nchannels;
   if (w <= 0 || h <= 0 || nc <= 0) fail(path, "the image is empty");
-  if (w > kMaxTextureSide || h > kMaxTextureSide) {
-    std::string msg = std::to_string(w) + "x" + std::to_string(h);
-    msg += " is larger than the limit of " + std::to_string(kMaxTextureSide);
-    msg += " per side";
+  if (w > limits.max_texture_side || h > limits.max_texture_side) {
+    std::string msg = "the header says ";
+    msg += std::to_string(w);
+    msg += "x";
+    msg += std::to_string(h);
+    msg += ", over the limit of ";
+    msg += std::to_string(limits.max_texture_side);
+    msg += " texels per side; --max-texture-side raises it";
     fail(path, msg);
   }
   const int used = std::min(nc, 4);

@@ -9,9 +9,6 @@
 
 namespace kiln {
 
-// Largest width or height a texture may have; larger requests are errors.
-inline constexpr int kMaxTextureSide = 8192;
-
 // How packs store a texture. `automatic` keeps the default: RGBA8 sRGB for
 // colour slots, RGBA8 linear for data slots, one level.
 enum class StorageFormat { automatic, rgba8_srgb, rgba8_linear, rgba16, bc1, bc3, bc4, bc5 };

@@ -199,8 +199,8 @@ TEST(ImportOp, MissingCorruptAndOversizedFilesNameTheFile) {
 
   // 8193 x 1: over the limit on one side, yet a tiny file.
   const auto wide = dir.path() / "wide.png";
-  write_image(wide, kiln::kMaxTextureSide + 1, 1, 1, OIIO::TypeDesc::UINT8,
-              std::vector<uint8_t>(size_t(kiln::kMaxTextureSide + 1), 0));
+  write_image(wide, kiln::Limits{}.max_texture_side + 1, 1, 1, OIIO::TypeDesc::UINT8,
+              std::vector<uint8_t>(size_t(kiln::Limits{}.max_texture_side + 1), 0));
   EXPECT_EQ(op_error_param("texture.import", {{"file", wide.string()}}, &msg), "file");
   EXPECT_NE(msg.find("8192"), std::string::npos) << msg;
 }

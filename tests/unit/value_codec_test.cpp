@@ -415,11 +415,11 @@ TEST(ValueCodec, ForgedArrayCountsThrowWithoutAllocatingThem) {
 
   // The largest texture, with all its pixels claimed but none present.
   Bytes texture;
-  put_u32(texture, uint32_t(kMaxTextureSide));
-  put_u32(texture, uint32_t(kMaxTextureSide));
+  put_u32(texture, uint32_t(kTextureSideCeiling));
+  put_u32(texture, uint32_t(kTextureSideCeiling));
   texture.push_back(0);
   texture.push_back(0);
-  put_u64(texture, uint64_t(kMaxTextureSide) * kMaxTextureSide * 4);
+  put_u64(texture, uint64_t(kTextureSideCeiling) * kTextureSideCeiling * 4);
   g_largest_allocation = 0;
   EXPECT_NE(decode_error(sealed(uint8_t(ValueType::texture), texture)).find("texture pixels"),
             std::string::npos);
@@ -457,7 +457,7 @@ TEST(ValueCodec, DecodedValuesAreCheckedForConsistency) {
             std::string::npos);
   // Sides over the limit.
   Bytes wide;
-  put_u32(wide, uint32_t(kMaxTextureSide) + 1);
+  put_u32(wide, uint32_t(kTextureSideCeiling) + 1);
   put_u32(wide, 0);
   wide.push_back(0);
   wide.push_back(0);
