@@ -11,9 +11,10 @@
 
 namespace kiln {
 
-// Largest face and corner counts merge and multiply may produce.
-inline constexpr size_t kMaxCombinedFaces = size_t(1) << 24;
-inline constexpr size_t kMaxCombinedCorners = size_t(1) << 26;
+// Most corners merge and multiply may produce, whatever --max-faces says
+// (Limits::max_faces is the ops' to check): corner and vertex indices are
+// 32-bit, and staying below 2^31 leaves int conversions (OpenSubdiv) safe.
+inline constexpr size_t kMaxCombinedCorners = size_t(1) << 31;
 
 // All meshes in one, in order: vertices, faces and creases of mesh i follow
 // those of mesh i - 1 (indices offset). An attribute present in some inputs

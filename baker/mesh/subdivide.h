@@ -31,8 +31,10 @@ struct SubdivideOptions {
 
 // The most levels subdivide_catmull_clark accepts.
 constexpr int kMaxSubdivideLevels = 4;
-// The most faces subdivide_catmull_clark may produce.
-constexpr size_t kMaxSubdivideFaces = size_t(1) << 22;
+// The most faces subdivide_catmull_clark may produce, whatever --max-faces
+// says (Limits::max_faces is the op's to check): OpenSubdiv indexes with int
+// and the result's 4 corners a quad must stay below 2^31.
+constexpr size_t kMaxSubdivideFaces = size_t(1) << 28;
 
 // Faces after `levels` Catmull-Clark steps: every corner becomes a quad in the
 // first step, every quad four in each further one.

@@ -1,5 +1,6 @@
 // Combining meshes: mesh.merge, mesh.multiply, mesh.mirror and mesh.center.
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -12,17 +13,24 @@
 namespace kiln {
 namespace {
 
-// Throws OpError(param) when a result of `faces` faces and `corners` corners would exceed the caps.
-void check_combined_size(const char* param, size_t faces, size_t corners) {
-  if (faces <= kMaxCombinedFaces && corners <= kMaxCombinedCorners) return;
+// Throws OpError(param) when a result of `faces` faces and `corners` corners
+// would exceed the bake's --max-faces or the corner ceiling of 32-bit indices;
+// called before anything is allocated.
+void check_combined_size(const OpContext& ctx, const char* param, size_t faces, size_t corners) {
+  const uint64_t cap = ctx.limits().max_faces;
+  if (faces <= cap && corners <= kMaxCombinedCorners) return;
   std::string msg = "the result would have ";
   msg += std::to_string(faces);
   msg += " faces and ";
   msg += std::to_string(corners);
-  msg += " corners; the limits are ";
-  msg += std::to_string(kMaxCombinedFaces);
-  msg += " and ";
-  msg += std::to_string(kMaxCombinedCorners);
+  msg += " corners, over the limit of ";
+  if (faces > cap) {
+    msg += std::to_string(cap);
+    msg += " faces; --max-faces raises it";
+  } else {
+    msg += std::to_string(kMaxCombinedCorners);
+    msg += " corners that 32-bit indices allow";
+  }
   throw OpError(param, msg);
 }
 
@@ -37,7 +45,7 @@ Value run_merge(OpContext& ctx) {
     faces += meshes.back()->face_count();
     corners += meshes.back()->corner_count();
   }
-  check_combined_size("", faces, corners);
+  check_combined_size(ctx, "", faces, corners);
   return std::make_shared<Mesh>(merge_meshes(meshes));
 }
 
@@ -56,14 +64,14 @@ Value run_multiply(OpContext& ctx) {
   if (!std::isnormal(glm::determinant(glm::mat3(step))))
     throw OpError("scale", "scale must be non-zero on every axis");
   const Mesh& in = ctx.input_as<Mesh>(0);
-  check_combined_size("copies", in.face_count() * size_t(copies),
+  check_combined_size(ctx, "copies", in.face_count() * size_t(copies),
                       in.corner_count() * size_t(copies));
   if (copies == 1) return ctx.take_as<Mesh>(0);
   return std::make_shared<Mesh>(multiply_mesh(in, copies, step));
 }
 
 OpSpec multiply_spec() {
-  return mesh_op_spec(
+  OpSpec s = mesh_op_spec(
       "mesh.multiply", 1,
       "Copies of a mesh merged into one, copy k transformed k times by one step (scale, then "
       "rotate X, Y, Z, then translate); copy 0 is the input.",
@@ -77,6 +85,11 @@ OpSpec multiply_spec() {
                              "Translation of one step, applied last."),
       },
       run_multiply);
+  // The copies hold `copies` times the input's attributes.
+  s.estimate = [](const nlohmann::json& params, std::span<const uint64_t> input_bytes) {
+    return largest_input_estimate(params, input_bytes) * params.at("copies").get<uint64_t>();
+  };
+  return s;
 }
 
 Value run_mirror(OpContext& ctx) {
@@ -87,7 +100,7 @@ Value run_mirror(OpContext& ctx) {
     return mesh;
   }
   const Mesh& in = ctx.input_as<Mesh>(0);
-  check_combined_size("merge", 2 * in.face_count(), 2 * in.corner_count());
+  check_combined_size(ctx, "merge", 2 * in.face_count(), 2 * in.corner_count());
   Mesh mirrored = in;
   mirror_mesh(mirrored, axis);
   return std::make_shared<Mesh>(merge_meshes({&in, &mirrored}));

@@ -1,4 +1,5 @@
 // Mesh subdivision: mesh.subdivide.
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -22,16 +23,28 @@ Value run_subdivide(OpContext& ctx) {
     if (fvar == kFVar[i]) o.fvar_linear = SubdivFVarLinear(i);
   o.normals = ctx.param_bool("normals");
   std::shared_ptr<const Mesh> in = ctx.share_as<Mesh>(0);
+  // Known from the input alone, so refused before OpenSubdiv allocates.
   const size_t faces = subdivided_face_count(*in, o.levels);
-  if (faces > kMaxSubdivideFaces)
-    throw OpError("levels", std::to_string(o.levels) + " levels would make " +
-                                std::to_string(faces) + " faces, more than the cap of " +
-                                std::to_string(kMaxSubdivideFaces) + "; use fewer levels");
+  const uint64_t cap = ctx.limits().max_faces;
+  if (faces > cap || faces > kMaxSubdivideFaces) {
+    std::string msg = std::to_string(o.levels);
+    msg += " levels would make ";
+    msg += std::to_string(faces);
+    msg += " faces, over the limit of ";
+    if (faces > cap) {
+      msg += std::to_string(cap);
+      msg += "; use fewer levels, or raise the limit with --max-faces";
+    } else {
+      msg += std::to_string(kMaxSubdivideFaces);
+      msg += " that 32-bit indices allow; use fewer levels";
+    }
+    throw OpError("levels", msg);
+  }
   return std::make_shared<Mesh>(subdivide_catmull_clark(*in, o));
 }
 
 OpSpec subdivide_spec() {
-  return mesh_op_spec(
+  OpSpec s = mesh_op_spec(
       "mesh.subdivide", 3,
       "Catmull-Clark subdivision (OpenSubdiv) with edge creases, face-varying UVs and colours, "
       "smooth normals.",
@@ -50,6 +63,12 @@ OpSpec subdivide_spec() {
                              "mesh.normals (faces then shade flat)."),
       },
       run_subdivide);
+  // Each level makes four corners of every corner (a quad per corner of an
+  // n-gon, then four per quad), and a mesh's size follows its corners.
+  s.estimate = [](const nlohmann::json& params, std::span<const uint64_t> input_bytes) {
+    return largest_input_estimate(params, input_bytes) << (2 * params.at("levels").get<int>());
+  };
+  return s;
 }
 
 const OpRegistration subdivide_reg{subdivide_spec()};

@@ -1,5 +1,6 @@
 #include <cmath>
 #include <memory>
+#include <string>
 #include <variant>
 
 #include <gtest/gtest.h>
@@ -117,6 +118,10 @@ TEST(Multiply, TooManyFacesIsAnErrorOnCopies) {
     FAIL() << "expected an OpError";
   } catch (const kiln::OpError& e) {
     EXPECT_EQ(e.param(), "copies");
+    // Counted from the input before any copy is made: 960000000 faces.
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("960000000 faces"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("--max-faces"), std::string::npos) << msg;
   }
 }
 

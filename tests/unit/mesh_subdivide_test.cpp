@@ -6,6 +6,7 @@
 #include <memory>
 #include <set>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <variant>
 
@@ -278,16 +279,39 @@ TEST(MeshSubdivide, NormalsOffLeavesNoneAndTheSameSurface) {
   EXPECT_EQ(with->corner_uv0, without->corner_uv0);
 }
 
-TEST(MeshSubdivide, FaceCapNamesLevels) {
+TEST(MeshSubdivide, FaceCapNamesLevelsAndTheFlag) {
   const Mesh big = kiln::make_cube(glm::vec3(1.0f), glm::ivec3(256));  // 393216 quads
+  // 4 levels would make 100663296 faces, over the default --max-faces (16 Mi).
   try {
     run_subdivide(big, {{"levels", 4}});
     FAIL() << "expected an OpError";
   } catch (const kiln::OpError& e) {
     EXPECT_EQ(e.param(), "levels");
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("100663296"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("--max-faces"), std::string::npos) << msg;
   }
-  EXPECT_THROW(kiln::subdivide_catmull_clark(big, {4}), std::invalid_argument);
   EXPECT_EQ(kiln::subdivided_face_count(big, 3), 393216u * 4 * 4 * 4);
+}
+
+TEST(MeshSubdivide, RefusesMoreFacesThan32BitIndicesAllowWhateverTheLimit) {
+  // One polygon of 2^22 + 1 corners: 4 levels would make 2^28 + 64 quads.
+  const size_t n = (size_t(1) << 22) + 1;
+  Mesh poly;
+  poly.positions.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const float a = float(i) * (6.2831853f / float(n));
+    poly.positions[i] = glm::vec3(std::cos(a), 0.0f, std::sin(a));
+  }
+  poly.vertex_selected.assign(n, 0);
+  poly.face_begin = {0, uint32_t(n)};
+  poly.corner_vertex.resize(n);
+  for (size_t i = 0; i < n; ++i) poly.corner_vertex[i] = uint32_t(n - 1 - i);
+  poly.face_material = {0};
+  poly.face_selected = {0};
+  ASSERT_EQ(kiln::mesh_consistency_error(poly), "");
+  EXPECT_EQ(kiln::subdivided_face_count(poly, 4), kiln::kMaxSubdivideFaces + 64);
+  EXPECT_THROW(kiln::subdivide_catmull_clark(poly, {4}), std::invalid_argument);
 }
 
 TEST(MeshSubdivide, SameOutputOnOneThreadAsOnMany) {
