@@ -174,8 +174,11 @@ class Run {
 
   bool cancelled() const { return opts_.cancel && opts_.cancel->load(); }
 
+  // "1536.0 MiB"; below 1 MiB the bytes too, which a figure like 0.002 hides.
   static std::string mib(uint64_t bytes) {
-    return fmt::format("{:.3f} MiB", double(bytes) / double(uint64_t(1) << 20));
+    const double m = double(bytes) / double(uint64_t(1) << 20);
+    if (bytes >= (uint64_t(1) << 20)) return fmt::format("{:.1f} MiB", m);
+    return fmt::format("{:.3f} MiB ({} bytes)", m, bytes);
   }
 
   // What starting op n adds to the live results. Taken before it runs, so
