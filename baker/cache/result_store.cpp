@@ -68,7 +68,16 @@ std::optional<CachedResult> StoredResults::load(const Hash128& op_hash) {
 
 void StoredResults::store(const Hash128& op_hash, const CachedResult& result) {
   if (read_only_) return;
-  cache_.put(kKind, entry_key(op_hash), encode_cached_result(result));
+  // A result the entry format cannot hold (over kMaxValuePayload) is simply
+  // not cached: the cache never fails a bake.
+  std::vector<uint8_t> bytes;
+  try {
+    bytes = encode_cached_result(result);
+  } catch (const std::exception& e) {
+    if (on_warning_) on_warning_(std::string("an op result is not cached: ") + e.what());
+    return;
+  }
+  cache_.put(kKind, entry_key(op_hash), bytes);
 }
 
 }  // namespace kiln

@@ -19,8 +19,8 @@ void add_input_options(CLI::App* cmd, InputArgs& a) {
       ->capture_default_str()
       ->check(CLI::Range(1, kTextureSideCeiling));
   cmd->add_option("--max-faces", a.limits.max_faces,
-                  "Most faces a mesh.subdivide or mesh.multiply may make, and triangles a "
-                  "glTF import may produce")
+                  "Most faces a mesh.subdivide, mesh.multiply, mesh.merge or mesh.mirror may "
+                  "make, and triangles a glTF import may produce")
       ->capture_default_str()
       ->check(CLI::Range(uint64_t(1), uint64_t(1) << 32));
   cmd->add_option("--max-import-bytes", a.limits.max_import_bytes,

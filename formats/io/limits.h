@@ -16,9 +16,10 @@ inline constexpr int kTextureSideCeiling = 32768;
 struct Limits {
   // Width and height of any texture an op makes or imports.
   int max_texture_side = 8192;
-  // Faces of a mesh.subdivide or mesh.multiply result, estimated from the
-  // input and the parameters before the op runs; also the triangles a glTF
-  // import may produce (nodes can instance one mesh many times).
+  // Faces of a mesh.subdivide, mesh.multiply, mesh.merge or merging
+  // mesh.mirror result, counted from the input and the parameters before the
+  // op runs; also the triangles a glTF import may produce (nodes can
+  // instance one mesh many times).
   uint64_t max_faces = uint64_t(16) << 20;
   // Size of any one file an op imports (meshes, images, fonts, glTF buffers),
   // and of all the buffers of one glTF together.

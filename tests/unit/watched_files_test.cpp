@@ -28,18 +28,17 @@ TEST(WatchedFiles, HoldTheIncludesAndEveryImportedFileResolvedWhereItIsDeclared)
             {"id": "abs", "op": "mesh.import", "params": {"file": "/data/a.obj"}},
             {"id": "typo", "op": "mesh.imprt", "params": {"file": "never.obj"}}],
     "exports": []})");
+  LoadOptions o;
+  o.root = dir.path();  // the include climbs out of proj/
   Diagnostics d;
-  const std::vector<fs::path> files = watched_files(load_project(root, d), Registry::global());
-  // Sorted; the include that does not exist yet is there, the unknown op's file is not, and
-  // texture.import without `file` reads its default beside the file that declares it.
+  const std::vector<fs::path> files = watched_files(load_project(root, d, o), Registry::global());
+  // Sorted; the include that does not exist yet is there, the unknown op's file is not, nor is
+  // the absolute path the scope refuses, and texture.import without `file` reads its default
+  // beside the file that declares it.
   const std::vector<fs::path> expected{
-      "/data/a.obj",
-      normal(dir.path() / "lib/img/photo.png"),
-      normal(dir.path() / "lib/mat.kiln.json"),
-      normal(dir.path() / "lib/texture.png"),
-      normal(dir.path() / "proj/meshes/m.obj"),
-      normal(dir.path() / "proj/missing.kiln.json"),
-      normal(root),
+      normal(dir.path() / "lib/img/photo.png"),      normal(dir.path() / "lib/mat.kiln.json"),
+      normal(dir.path() / "lib/texture.png"),        normal(dir.path() / "proj/meshes/m.obj"),
+      normal(dir.path() / "proj/missing.kiln.json"), normal(root),
   };
   EXPECT_EQ(files, expected);
 }
