@@ -22,23 +22,7 @@
 #include "support/op_harness.h"
 #include "support/temp_dir.h"
 
-// The largest single allocation since the last reset.
-static std::atomic<size_t> g_largest_allocation{0};
-
-[[gnu::noinline]] void* operator new(size_t n) {
-  size_t seen = g_largest_allocation.load(std::memory_order_relaxed);
-  while (n > seen && !g_largest_allocation.compare_exchange_weak(seen, n)) {
-  }
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-// Not inlined, so the compiler never pairs a free with a new it can see.
-[[gnu::noinline]] void operator delete(void* p) noexcept {
-  std::free(p);
-}
-[[gnu::noinline]] void operator delete(void* p, size_t) noexcept {
-  std::free(p);
-}
+#include "support/largest_allocation.h"
 
 namespace kiln {
 namespace {
