@@ -10,6 +10,7 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(KILN_BUILD_TESTS "Build unit and end-to-end tests and benchmarks" ON)
+option(KILN_BUILD_BENCH "Build the benchmarks (tests/bench, with KILN_BUILD_TESTS)" ON)
 option(KILN_SANITIZE "Check everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(KILN_BUILD_FUZZ "Build libFuzzer targets (needs clang; implies KILN_SANITIZE)" OFF)
 

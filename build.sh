@@ -18,7 +18,8 @@ build() {
 
 # The test build: clang with AddressSanitizer and UndefinedBehaviorSanitizer on
 # everything, plus libFuzzer's coverage hooks, so the whole suite and the
-# fuzzers run checked from one build. -O1 keeps it fast enough for CI.
+# fuzzers run checked from one build. -O1 keeps it fast enough for CI; the
+# benchmarks are measured in the release build, so they are left out here.
 CHECK_DIR=${CHECK_DIR:-build-check}
 FUZZ_TARGETS="project pack gltf obj"
 
@@ -27,7 +28,7 @@ check_build() {
   CC=clang CXX=clang++ cmake -S . -B "$CHECK_DIR" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only" \
     "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only" \
-    -DKILN_BUILD_TESTS=ON -DKILN_BUILD_FUZZ=ON
+    -DKILN_BUILD_TESTS=ON -DKILN_BUILD_FUZZ=ON -DKILN_BUILD_BENCH=OFF
   cmake --build "$CHECK_DIR" -j "$JOBS" "$@"
 }
 

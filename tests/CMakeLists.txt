@@ -21,7 +21,7 @@ target_link_libraries(watched_files_test PRIVATE CLI11::CLI11)
 
 # Benchmarks are built, not run by ctest: `build/tests/kiln_bench`.
 file(GLOB KILN_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
-if(KILN_BENCH_SOURCES)
+if(KILN_BENCH_SOURCES AND KILN_BUILD_BENCH)
   add_executable(kiln_bench ${KILN_BENCH_SOURCES})
   target_link_libraries(kiln_bench PRIVATE kiln_engine benchmark::benchmark GTest::gtest)
   # The mesh benchmarks measure against OpenMesh; nothing else links it.
