@@ -1,7 +1,9 @@
 include(GoogleTest)
 
-# Unit tests: one *_test.cpp per concern, each its own binary `<name>_test`,
-# discovered by ctest.
+# Unit tests: one *_test.cpp per concern, each its own binary `<name>_test`
+# and one ctest test that runs all of it. A process per GoogleTest would
+# spend most of its time loading the ~270 shared libraries OpenImageIO pulls
+# in (twice as long under the sanitizers) rather than testing.
 file(GLOB KILN_UNIT_TEST_SOURCES CONFIGURE_DEPENDS unit/*_test.cpp)
 foreach(src ${KILN_UNIT_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -10,7 +12,7 @@ foreach(src ${KILN_UNIT_TEST_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     KILN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KILN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  add_test(NAME ${name} COMMAND ${name})
 endforeach()
 
 # The set of files `kiln watch` watches is computed beside the command.
