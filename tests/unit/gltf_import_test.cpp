@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "formats/gltf/gltf_import.h"
+#include "formats/io/read_file.h"
 #include "formats/io/read_scope.h"
 #include "support/temp_dir.h"
 
@@ -39,11 +40,9 @@ std::string hostile_error(const char* name) {
   return gltf_error(kHostile / name, kHostile);
 }
 
+// A path as kiln's messages quote it.
 std::string quoted(const fs::path& p) {
-  std::string q = "\"";
-  q += p.string();
-  q += '"';
-  return q;
+  return kiln::in_quotes(p.string());
 }
 
 // One triangle whose buffer is `uri` (`length` bytes), and optionally an image.

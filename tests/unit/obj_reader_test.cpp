@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "formats/io/read_file.h"
 #include "formats/io/read_scope.h"
 #include "formats/obj/obj_reader.h"
 #include "support/temp_dir.h"
@@ -30,11 +31,9 @@ std::string hostile_error(const char* name) {
   return obj_error(kHostile / name, kHostile);
 }
 
+// A path as kiln's messages quote it.
 std::string quoted(const fs::path& p) {
-  std::string q = "\"";
-  q += p.string();
-  q += '"';
-  return q;
+  return kiln::in_quotes(p.string());
 }
 
 #define EXPECT_HAS(haystack, needle) \

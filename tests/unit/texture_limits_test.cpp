@@ -125,14 +125,23 @@ TEST(TextureSide, RaisedCapAllowsALongerSide) {
   EXPECT_EQ(op_error("texture.perlin", {{"width", 64}, {"height", 65}}, lowered), "height");
 }
 
+// What import_image says when it refuses `path` under `limits`; a failure
+// of the test when it imports it.
+std::string import_error(const fs::path& path, const Limits& limits) {
+  try {
+    import_image(path, limits);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "the image was imported";
+  return {};
+}
+
 TEST(ImportLimits, PngBombHeaderIsRefusedBeforeAnyPixelIsAllocated) {
   ASSERT_TRUE(fs::exists(kPngBomb)) << kPngBomb;
   g_largest_allocation = 0;
-  try {
-    import_image(kPngBomb);
-    ADD_FAILURE() << "the image was imported";
-  } catch (const std::runtime_error& e) {
-    const std::string msg = e.what();
+  {
+    const std::string msg = import_error(kPngBomb, Limits{});
     EXPECT_NE(msg.find(kPngBomb.string()), std::string::npos) << msg;
     EXPECT_NE(msg.find("100000x100000"), std::string::npos) << msg;
     EXPECT_NE(msg.find("--max-texture-side"), std::string::npos) << msg;
@@ -155,17 +164,12 @@ TEST(ImportLimits, PngBombHeaderIsRefusedBeforeAnyPixelIsAllocated) {
 TEST(ImportLimits, FileOverTheByteCapIsRefusedBeforeItIsRead) {
   Limits tiny;
   tiny.max_import_bytes = 68;  // the bomb is 69 bytes
-  try {
-    import_image(kPngBomb, tiny);
-    ADD_FAILURE() << "the image was imported";
-  } catch (const std::runtime_error& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(kPngBomb.string()), std::string::npos) << msg;
-    EXPECT_NE(msg.find("69 bytes"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("--max-import-bytes"), std::string::npos) << msg;
-    // Refused on its size, so the header was never looked at.
-    EXPECT_EQ(msg.find("x100000"), std::string::npos) << msg;
-  }
+  const std::string msg = import_error(kPngBomb, tiny);
+  EXPECT_NE(msg.find(kPngBomb.string()), std::string::npos) << msg;
+  EXPECT_NE(msg.find("69 bytes"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("--max-import-bytes"), std::string::npos) << msg;
+  // Refused on its size, so the header was never looked at.
+  EXPECT_EQ(msg.find("x100000"), std::string::npos) << msg;
 }
 
 TEST(ImportLimits, FontOverTheByteCapIsAnErrorOnTheFont) {
