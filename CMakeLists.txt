@@ -50,6 +50,7 @@ endif()
 add_subdirectory(formats)
 add_subdirectory(baker)
 add_subdirectory(packer)
+add_subdirectory(baker/serve)
 add_subdirectory(baker/cli)
 
 if(KILN_BUILD_TESTS)

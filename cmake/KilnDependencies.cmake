@@ -63,6 +63,14 @@ if(PKG_CONFIG_FOUND)
 endif()
 kiln_require(CPPHTTPLIB_FOUND libcpp-httplib-dev "cpp-httplib")
 
+# `kiln serve`: job records in SQLite, project uploads as tar archives.
+if(PKG_CONFIG_FOUND)
+  pkg_check_modules(SQLITE3 QUIET IMPORTED_TARGET sqlite3)
+  pkg_check_modules(LIBARCHIVE QUIET IMPORTED_TARGET libarchive)
+endif()
+kiln_require(SQLITE3_FOUND libsqlite3-dev "SQLite 3")
+kiln_require(LIBARCHIVE_FOUND libarchive-dev "libarchive")
+
 # SHA-256 of the remote cache protocol.
 find_package(OpenSSL QUIET)
 kiln_require(OPENSSL_FOUND libssl-dev "OpenSSL")

@@ -1,6 +1,6 @@
 file(GLOB KILN_CLI_SOURCES CONFIGURE_DEPENDS *.cpp)
 add_executable(kiln ${KILN_CLI_SOURCES})
-target_link_libraries(kiln PRIVATE kiln_engine CLI11::CLI11 PkgConfig::CPPHTTPLIB)
+target_link_libraries(kiln PRIVATE kiln_serve kiln_engine CLI11::CLI11 PkgConfig::CPPHTTPLIB)
 # `kiln view` serves its page and three.js from the source tree unless told
 # otherwise (--viewer-dir).
 target_compile_definitions(kiln PRIVATE KILN_VERSION="${PROJECT_VERSION}"
