@@ -2,10 +2,15 @@
 # during the build, and ends in an image whose entrypoint is `kiln`:
 #   docker build -t kiln .
 #   docker run --rm -v "$PWD:/w" kiln bake /w/assets/demo/demo.kiln.json --root /w/assets -o /w/out
+# or as a bake service (docs/serve.md; `docker stop` sends the SIGTERM it
+# shuts down on):
+#   docker run -p 8765:8765 -v kiln-data:/data -v "$PWD/token:/token:ro" kiln \
+#     serve --listen 0.0.0.0:8765 --token-file /token --data /data
 FROM debian:12
 COPY . /src/kiln
 WORKDIR /src/kiln
 RUN ./build.sh test && ./build.sh build && cp build/kiln /usr/local/bin/kiln \
     && rm -rf build build-check tests/tools/node_modules
 WORKDIR /w
+EXPOSE 8765
 ENTRYPOINT ["/usr/local/bin/kiln"]

@@ -14,6 +14,10 @@ void add_input_options(CLI::App* cmd, InputArgs& a) {
                   "Also read files inside DIR, absolute paths included (repeatable)")
       ->type_name("DIR")
       ->check(CLI::ExistingDirectory);
+  add_limit_options(cmd, a);
+}
+
+void add_limit_options(CLI::App* cmd, InputArgs& a) {
   cmd->add_option("--max-texture-side", a.limits.max_texture_side,
                   "Widest or tallest texture an op may make or import")
       ->capture_default_str()

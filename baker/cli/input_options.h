@@ -25,6 +25,10 @@ struct InputArgs {
 // into `args` (which must outlive the parse).
 void add_input_options(CLI::App* cmd, InputArgs& args);
 
+// Adds only the --max-... options (commands whose projects come with their
+// own root, such as `kiln serve`'s uploads).
+void add_limit_options(CLI::App* cmd, InputArgs& args);
+
 // The LoadOptions the parsed `args` ask for.
 LoadOptions load_options(const InputArgs& args);
 

@@ -1,4 +1,4 @@
-// The `kiln` command: bake, watch, check, ops, schema, inspect, view, cache, explain.
+// The `kiln` command: bake, watch, check, ops, schema, inspect, view, cache, explain, serve.
 #include <signal.h>
 #include <unistd.h>
 
@@ -20,6 +20,7 @@
 #include "baker/cli/input_options.h"
 #include "baker/cli/inspect.h"
 #include "baker/cli/progress.h"
+#include "baker/cli/serve.h"
 #include "baker/cli/stop_signals.h"
 #include "baker/cli/view.h"
 #include "baker/cli/watch.h"
@@ -341,6 +342,9 @@ int main(int argc, char** argv) {
   CacheArgs cache;
   CLI::App* cache_cmd = add_cache_command(app, cache);
 
+  ServeArgs serve;
+  CLI::App* serve_cmd = add_serve_command(app, serve);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -361,6 +365,7 @@ int main(int argc, char** argv) {
     if (*view_cmd) return run_view(view);
     if (*cache_cmd) return run_cache(cache);
     if (*explain_cmd) return run_explain(explain);
+    if (*serve_cmd) return run_serve(serve);
   } catch (const std::exception& e) {
     fmt::print(stderr, "kiln: error: {}\n", e.what());
     return kExitFailed;

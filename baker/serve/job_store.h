@@ -24,12 +24,12 @@ std::string_view job_state_name(JobState s);
 std::optional<JobState> parse_job_state(std::string_view name);
 
 struct JobRecord {
-  std::string id;    // unique, chosen by the caller (URL-safe)
-  int64_t seq = 0;   // submission order, assigned by JobStore::insert
+  std::string id;   // unique, chosen by the caller (URL-safe)
+  int64_t seq = 0;  // submission order, assigned by JobStore::insert
   JobState state = JobState::queued;
-  std::string key;      // content key: equal keys are the same bake
-  std::string project;  // project file, relative to the job's upload folder
-  std::string options;  // the bake options, as JSON text
+  std::string key;         // content key: equal keys are the same bake
+  std::string project;     // project file, relative to the job's upload folder
+  std::string options;     // the bake options, as JSON text
   int64_t created_ms = 0;  // Unix time in milliseconds; 0: not yet
   int64_t started_ms = 0;
   int64_t finished_ms = 0;

@@ -20,17 +20,19 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "support/kiln_process.h"
 #include "support/run_kiln.h"
 #include "support/temp_dir.h"
-
-extern char** environ;
 
 namespace {
 
 namespace fs = std::filesystem;
 using kiln::test::kiln;
 using kiln::test::slurp;
+using kiln::test::start_kiln;
 using kiln::test::TempDir;
+using kiln::test::wait_for_exit;
+using kiln::test::wait_for_text;
 using Clock = std::chrono::steady_clock;
 
 constexpr int kMaps = 6;
@@ -99,65 +101,6 @@ std::vector<std::string> temporaries_in(const fs::path& dir) {
       out.push_back(e.path().string());
   }
   return out;
-}
-
-// Starts the kiln binary with `args`, stderr to `err`; returns its pid.
-pid_t start_kiln(const std::vector<std::string>& args, const fs::path& err) {
-  posix_spawn_file_actions_t files;
-  posix_spawn_file_actions_init(&files);
-  posix_spawn_file_actions_addopen(&files, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&files, STDERR_FILENO, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
-  // Whatever the test runner blocks or ignores, kiln starts with the defaults.
-  posix_spawnattr_t attr;
-  posix_spawnattr_init(&attr);
-  sigset_t none, stops;
-  sigemptyset(&none);
-  sigemptyset(&stops);
-  sigaddset(&stops, SIGINT);
-  sigaddset(&stops, SIGTERM);
-  posix_spawnattr_setsigmask(&attr, &none);
-  posix_spawnattr_setsigdefault(&attr, &stops);
-  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
-  std::vector<std::string> all{KILN_BINARY};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, KILN_BINARY, &files, &attr, argv.data(), environ);
-  posix_spawnattr_destroy(&attr);
-  posix_spawn_file_actions_destroy(&files);
-  return rc == 0 ? pid : -1;
-}
-
-// The wait status of `pid` once it ends, waiting at most `limit`; past that
-// the process is killed and the result is empty.
-std::optional<int> wait_for_exit(pid_t pid, std::chrono::seconds limit) {
-  const auto deadline = Clock::now() + limit;
-  int status = 0;
-  while (Clock::now() < deadline) {
-    if (::waitpid(pid, &status, WNOHANG) == pid) return status;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  ::kill(pid, SIGKILL);
-  ::waitpid(pid, &status, 0);
-  return std::nullopt;
-}
-
-// Waits, at most `limit`, until `file` holds `text`; false if `pid` ended
-// first or the time ran out.
-bool wait_for_text(const fs::path& file, const std::string& text, pid_t pid,
-                   std::chrono::seconds limit) {
-  const auto deadline = Clock::now() + limit;
-  while (Clock::now() < deadline) {
-    if (slurp(file).find(text) != std::string::npos) return true;
-    int status = 0;
-    if (::waitpid(pid, &status, WNOHANG) == pid) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return false;
 }
 
 class Interrupt : public ::testing::Test {

@@ -69,6 +69,7 @@ inline const std::string kSamples = std::string(KILN_SOURCE_DIR) + "/assets";
 // Runs the kiln binary under test (KILN_BINARY) with `args`. Each run gets
 // an empty result cache of its own (XDG_CACHE_HOME), removed afterwards, so
 // every bake computes from scratch unless a test passes --cache-dir.
+#ifdef KILN_BINARY
 inline RunResult kiln(const std::vector<std::string>& args) {
   static TempDir caches;
   static int n = 0;
@@ -83,6 +84,7 @@ inline RunResult kiln(const std::vector<std::string>& args) {
   std::filesystem::remove_all(cache, ec);
   return r;
 }
+#endif
 
 // The entries of `dir`, sorted.
 inline std::vector<std::filesystem::path> files_in(const std::filesystem::path& dir) {
