@@ -21,7 +21,7 @@ build() {
 # fuzzers run checked from one build. -O1 keeps it fast enough for CI; the
 # benchmarks are measured in the release build, so they are left out here.
 CHECK_DIR=${CHECK_DIR:-build-check}
-FUZZ_TARGETS="project pack gltf obj"
+FUZZ_TARGETS="project pack gltf obj tar"
 
 check_build() {
   deps

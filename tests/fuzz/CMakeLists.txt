@@ -14,3 +14,7 @@ target_link_options(fuzz_gltf PRIVATE -fsanitize=fuzzer)
 add_executable(fuzz_obj fuzz_obj.cpp)
 target_link_libraries(fuzz_obj PRIVATE kiln_obj)
 target_link_options(fuzz_obj PRIVATE -fsanitize=fuzzer)
+
+add_executable(fuzz_tar fuzz_tar.cpp)
+target_link_libraries(fuzz_tar PRIVATE kiln_serve)
+target_link_options(fuzz_tar PRIVATE -fsanitize=fuzzer)
