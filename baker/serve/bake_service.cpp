@@ -1,5 +1,9 @@
 #include "baker/serve/bake_service.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -175,6 +179,15 @@ BakeService::BakeService(ServiceOptions opts) : opts_(std::move(opts)) {
   if (ec)
     throw std::runtime_error(
         fmt::format("{}: cannot create the data folder: {}", opts_.data.string(), ec.message()));
+  // Two servers on one folder would bake each other's jobs and remove each
+  // other's outputs as half-made; the lock is released when the process
+  // ends, however it ends.
+  const fs::path lock = opts_.data / "serve.lock";
+  lock_.fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_.fd < 0 || ::flock(lock_.fd, LOCK_EX | LOCK_NB) != 0)
+    throw std::runtime_error(
+        fmt::format("{}: the data folder is in use by another kiln serve (or cannot be locked)",
+                    opts_.data.string()));
   store_ = std::make_unique<JobStore>(opts_.data / "bakes.db");
   if (!opts_.cache_dir.empty()) {
     auto warn = [](const std::string& m) { fmt::print(stderr, "kiln serve: warning: {}\n", m); };
@@ -188,6 +201,10 @@ BakeService::BakeService(ServiceOptions opts) : opts_(std::move(opts)) {
 
 BakeService::~BakeService() {
   shutdown(0);
+}
+
+BakeService::FolderLock::~FolderLock() {
+  if (fd >= 0) ::close(fd);
 }
 
 fs::path BakeService::job_dir(const std::string& id) const {

@@ -68,7 +68,8 @@ class BakeService {
  public:
   // Opens (or creates) the data folder and its records, requeues the bakes
   // a previous server left queued or running, and starts the workers.
-  // Throws StoreError or std::runtime_error naming the folder.
+  // Throws StoreError or std::runtime_error naming the folder, also when
+  // another BakeService (in any process) has it open.
   explicit BakeService(ServiceOptions opts);
   // Stops the workers as shutdown(0) does.
   ~BakeService();
@@ -126,6 +127,12 @@ class BakeService {
   nlohmann::json record_json(const JobRecord& r) const;
 
   ServiceOptions opts_;
+  // An flock on data/serve.lock, held while the service lives (and released
+  // even when the constructor throws past it).
+  struct FolderLock {
+    int fd = -1;
+    ~FolderLock();
+  } lock_;
   std::unique_ptr<JobStore> store_;
   std::unique_ptr<LocalCache> cache_;
   std::unique_ptr<StoredResults> results_;

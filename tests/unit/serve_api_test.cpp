@@ -501,6 +501,24 @@ TEST(ServeApi, AStoppedServerQueuesItsRunningBakeForTheNext) {
   }
 }
 
+TEST(ServeApi, ASecondServiceOnOneDataFolderIsRefused) {
+  TempDir dir;
+  kiln::ServiceOptions so;
+  so.data = dir.path() / "data";
+  {
+    kiln::BakeService first(so);
+    try {
+      kiln::BakeService second(so);
+      ADD_FAILURE() << "two services opened one data folder";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(so.data.string() + ": the data folder is in use"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_NO_THROW(kiln::BakeService again(so));
+}
+
 // VmHWM of this process: the most memory it has held.
 size_t peak_rss_kib() {
   std::ifstream in("/proc/self/status");
