@@ -58,7 +58,7 @@ std::optional<ServiceError> parse_request_options(const httplib::Request& req,
     bool ok = true;
     if (name == "project") {
       o.project = value;
-    } else if (name == "jobs" || name == "j") {
+    } else if (name == "jobs") {
       ok = !value.empty() && value.size() <= 4 &&
            std::all_of(value.begin(), value.end(), [](char c) { return c >= '0' && c <= '9'; });
       if (ok) o.jobs = std::stoi(value);
@@ -77,8 +77,7 @@ std::optional<ServiceError> parse_request_options(const httplib::Request& req,
     if (!ok)
       return ServiceError{
           400, fmt::format("{}={}: expected {}", name, value,
-                           name == "jobs" || name == "j" ? "a thread count from 1 to 1024"
-                                                         : "true or false")};
+                           name == "jobs" ? "a thread count from 1 to 1024" : "true or false")};
   }
   return std::nullopt;
 }
