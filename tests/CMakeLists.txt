@@ -87,6 +87,14 @@ target_compile_definitions(kiln_e2e_tests PRIVATE
 gtest_discover_tests(kiln_e2e_tests DISCOVERY_TIMEOUT 120)
 endif()
 
+# `kiln serve` answers as its OpenAPI description says: the description is
+# valid OpenAPI 3, and a real server's answers to requests reaching every
+# route have described statuses and bodies matching their schemas.
+add_test(NAME serve_openapi COMMAND ${KILN_NODE_EXECUTABLE}
+  ${CMAKE_CURRENT_SOURCE_DIR}/tools/check-openapi.mjs $<TARGET_FILE:kiln>
+  ${PROJECT_SOURCE_DIR}/baker/serve/openapi.json)
+set_tests_properties(serve_openapi PROPERTIES TIMEOUT 300)
+
 
 # Previews of every sample project (assets/lib is an include library) as users
 # get them: previews/<variant>/<project>/ holds one bake and its report.json.

@@ -538,6 +538,11 @@ std::optional<json> BakeService::describe(const std::string& id) const {
     }
   }
   json j = record_json(*r);
+  // Once every op has run, a bake still encodes and writes its outputs,
+  // which for big textures takes a while: said, so that 40 of 40 ops done
+  // does not look like a stuck bake.
+  if (r->state == JobState::running)
+    j["progress"]["phase"] = r->ops_total > 0 && r->ops_done == r->ops_total ? "outputs" : "ops";
   if (r->state == JobState::running || r->state == JobState::queued) {
     std::lock_guard lock(mutex_);
     auto it = active_.find(id);

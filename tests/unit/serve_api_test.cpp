@@ -356,7 +356,9 @@ TEST(ServeApi, CancelStopsQueuedAndRunningBakes) {
   httplib::Client c = server.client();
   const std::string slow = body_json(post_json(c, slow_project())).value("id", "");
   const std::string queued = body_json(post_json(c, tiny_project(1))).value("id", "");
-  ASSERT_EQ(wait_for(c, slow, "running").value("state", ""), "running");
+  json running = wait_for(c, slow, "running");
+  ASSERT_EQ(running.value("state", ""), "running");
+  EXPECT_EQ(running["progress"].value("phase", ""), "ops") << running.dump(2);
   EXPECT_EQ(body_json(c.Get(("/v1/bakes/" + queued).c_str())).value("queue_position", 0), 1);
   EXPECT_EQ(c.Get(("/v1/bakes/" + slow + "/files/slow.kpack").c_str())->status, 409);
 
