@@ -504,8 +504,10 @@ json BakeService::record_json(const JobRecord& r) const {
   if (r.finished_ms) j["finished"] = iso_time(r.finished_ms);
   if (!r.message.empty()) j["message"] = r.message;
   json errors = json::array(), warnings = json::array();
-  for (const json& d : json::parse(r.errors.empty() ? "[]" : r.errors, nullptr, false))
-    (d.value("severity", "") == "error" ? errors : warnings).push_back(d);
+  json diags = json::parse(r.errors, nullptr, false);
+  if (!diags.is_array()) diags = json::array();  // a record written by no kiln
+  for (const json& d : diags)
+    (d.is_object() && d.value("severity", "") == "error" ? errors : warnings).push_back(d);
   j["errors"] = errors;
   j["warnings"] = warnings;
   if (!r.report.empty()) j["report"] = json::parse(r.report, nullptr, false);
