@@ -1,23 +1,19 @@
 #include "baker/cli/serve.h"
 
-#include <pthread.h>
-#include <signal.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <thread>
 
 #include <fmt/format.h>
 #include <httplib.h>
 
 #include "baker/cache/local_cache.h"
+#include "baker/cli/http_listening.h"
 #include "baker/serve/bake_service.h"
 #include "baker/serve/http_api.h"
 
@@ -86,12 +82,6 @@ std::optional<std::string> read_token(const std::string& file, std::string& why)
 uint64_t physical_memory() {
   const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
   return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) : 0;
-}
-
-// As `kiln view`: no SO_REUSEPORT, so that a taken port is reported.
-void socket_options(socket_t sock) {
-  int yes = 1;
-  setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
 }
 
 }  // namespace
@@ -181,16 +171,8 @@ int run_serve(const ServeArgs& a) {
   if (so.limits.max_memory == 0) so.limits.max_memory = physical_memory() / 2 / uint64_t(a.workers);
   api.max_body = so.upload.max_bytes;
 
-  // The signals are taken by sigwait below, blocked before any thread starts
-  // (see `kiln view`).
-  signal(SIGINT, SIG_DFL);
-  signal(SIGTERM, SIG_DFL);
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
-  signal(SIGPIPE, SIG_IGN);
+  // Before any thread starts (the service's workers are threads).
+  const sigset_t stop_signals = block_stop_signals();
 
   std::unique_ptr<BakeService> service;
   try {
@@ -201,7 +183,7 @@ int run_serve(const ServeArgs& a) {
   }
 
   httplib::Server svr;
-  svr.set_socket_options(socket_options);
+  svr.set_socket_options(reuse_address_only);
   svr.new_task_queue = [] { return new httplib::ThreadPool(16); };
   svr.set_keep_alive_timeout(2);
   add_api_routes(svr, *service, api);
@@ -224,28 +206,17 @@ int run_serve(const ServeArgs& a) {
              so.data.string());
   std::fflush(stdout);
 
-  std::atomic<bool> stopping{false};
-  std::atomic<bool> failed{false};
-  std::thread listener([&] {
-    svr.listen_after_bind();
-    if (!stopping) {
-      failed = true;
-      kill(getpid(), SIGTERM);
-    }
-  });
-  int sig = 0;
-  sigwait(&stop_signals, &sig);
-  stopping = true;
+  Listener listener(svr);
+  const int sig = listener.wait(stop_signals);
   // Clients may still poll and download while the running bakes finish;
   // only new bakes are refused.
   service->stop_accepting();
   fmt::print(stderr, "kiln serve: {}: taking no more bakes; waiting up to {} s for running ones\n",
              sig == SIGINT ? "SIGINT" : "SIGTERM", a.shutdown_timeout);
   service->shutdown(a.shutdown_timeout);
-  svr.stop();
-  listener.join();
+  listener.stop();
   service.reset();
-  if (failed) {
+  if (listener.failed()) {
     fmt::print(stderr, "kiln serve: the server stopped accepting connections\n");
     return 1;
   }

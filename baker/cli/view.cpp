@@ -1,12 +1,6 @@
 #include "baker/cli/view.h"
 
-#include <pthread.h>
-#include <signal.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -15,13 +9,14 @@
 #include <iterator>
 #include <memory>
 #include <optional>
-#include <thread>
 #include <utility>
 #include <vector>
 
 #include <fmt/format.h>
 #include <httplib.h>
 #include <nlohmann/json.hpp>
+
+#include "baker/cli/http_listening.h"
 
 #ifndef KILN_VIEWER_DIR
 #define KILN_VIEWER_DIR "baker/cli/viewer"
@@ -147,14 +142,6 @@ nlohmann::json list_previews(const fs::path& dir) {
   return list;
 }
 
-// Only SO_REUSEADDR: httplib's default adds SO_REUSEPORT, with which a second
-// `kiln view` on the same port would bind too and share the connections
-// instead of reporting the port as taken.
-void socket_options(socket_t sock) {
-  int yes = 1;
-  setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
-}
-
 }  // namespace
 
 int run_view(const ViewArgs& a) {
@@ -182,23 +169,10 @@ int run_view(const ViewArgs& a) {
     return 1;
   }
 
-  // The signals are taken by sigwait below; blocked before any thread starts,
-  // so that none of httplib's threads is interrupted by them. A shell starts
-  // background commands with SIGINT ignored, and an ignored signal never
-  // reaches sigwait: stopping is this command's only way to end, so both
-  // signals are restored first.
-  signal(SIGINT, SIG_DFL);
-  signal(SIGTERM, SIG_DFL);
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
-  // A browser that closes a connection mid-answer must not end the server.
-  signal(SIGPIPE, SIG_IGN);
+  const sigset_t stop_signals = block_stop_signals();
 
   httplib::Server svr;
-  svr.set_socket_options(socket_options);
+  svr.set_socket_options(reuse_address_only);
   // httplib gives each open connection a thread until it closes or idles out
   // (5 s by default). A browser tab keeps up to six open, so with httplib's 8
   // threads a second tab would wait seconds for a free one; stopping, too,
@@ -247,21 +221,10 @@ int run_view(const ViewArgs& a) {
              a.dir);
   std::fflush(stdout);
 
-  std::atomic<bool> stopping{false};
-  std::atomic<bool> failed{false};
-  std::thread listener([&] {
-    svr.listen_after_bind();
-    if (!stopping) {
-      failed = true;
-      kill(getpid(), SIGTERM);
-    }
-  });
-  int sig = 0;
-  sigwait(&stop_signals, &sig);
-  stopping = true;
-  svr.stop();
-  listener.join();
-  if (failed) {
+  Listener listener(svr);
+  listener.wait(stop_signals);
+  listener.stop();
+  if (listener.failed()) {
     fmt::print(stderr, "kiln view: the server stopped accepting connections\n");
     return 1;
   }
