@@ -395,7 +395,22 @@ void BakeService::worker() {
       store_->update(*r);
       ++running_;
     }
-    run(id, *active);
+    try {
+      run(id, *active);
+    } catch (const std::exception& e) {
+      // The records could not be written (a full disk, say): the server
+      // keeps serving, and the bake is failed if its record can be.
+      fmt::print(stderr, "kiln serve: bake {}: {}\n", id, e.what());
+      try {
+        if (std::optional<JobRecord> r = store_->get(id)) {
+          r->state = JobState::failed;
+          r->finished_ms = now_ms();
+          r->message = std::string("internal error: ") + e.what();
+          store_->update(*r);
+        }
+      } catch (const std::exception&) {
+      }
+    }
     std::lock_guard lock(mutex_);
     --running_;
     active_.erase(id);
@@ -446,17 +461,18 @@ void BakeService::run(const std::string& id, Active& active) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   diags.sort();
 
-  r.ops_done = active.done;
-  r.ops_total = active.total;
-  r.errors = diagnostics_json(diags, in).dump();
   if (report.ok) {
     fs::rename(tmp, dir / "out", ec);
     if (ec) {
       report.ok = false;
-      diags.file_error(dir.string(), "cannot move the outputs into place: " + ec.message());
+      diags.file_error((in / r.project).string(),
+                       "cannot move the outputs into place: " + ec.message());
     }
   }
   if (!report.ok) fs::remove_all(tmp, ec);
+  r.ops_done = active.done;
+  r.ops_total = active.total;
+  r.errors = diagnostics_json(diags, in).dump();
   if (report.cancelled && !active.user_cancelled) {
     // A server shutdown: the bake is the next server's to finish.
     r.state = JobState::queued;
