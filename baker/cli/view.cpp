@@ -5,9 +5,6 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
-#include <memory>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -17,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "baker/cli/http_listening.h"
+#include "baker/serve/http_files.h"
 
 #ifndef KILN_VIEWER_DIR
 #define KILN_VIEWER_DIR "baker/cli/viewer"
@@ -36,50 +34,9 @@ std::string lower_ext(const fs::path& p) {
   return e;
 }
 
-const char* content_type(const fs::path& p) {
-  static const std::pair<const char*, const char*> kTypes[] = {
-      {".glb", "model/gltf-binary"},
-      {".gltf", "model/gltf+json"},
-      {".bin", "application/octet-stream"},
-      {".png", "image/png"},
-      {".jpg", "image/jpeg"},
-      {".jpeg", "image/jpeg"},
-      {".webp", "image/webp"},
-      {".ktx2", "image/ktx2"},
-      {".js", "text/javascript"},
-      {".mjs", "text/javascript"},
-      {".wasm", "application/wasm"},
-      {".html", "text/html; charset=utf-8"},
-      {".css", "text/css"},
-      {".json", "application/json"},
-  };
-  std::string e = lower_ext(p);
-  for (const auto& [ext, type] : kTypes)
-    if (e == ext) return type;
-  return "application/octet-stream";
-}
-
 bool is_preview(const fs::path& p) {
   std::string e = lower_ext(p);
   return e == ".glb" || e == ".gltf";
-}
-
-// One file name as a request gives it: never a path, a way up or a hidden
-// file, so that nothing outside the served folder can be named.
-bool plain_name(const std::string& n) {
-  return !n.empty() && n[0] != '.' &&
-         n.find_first_of(std::string("/\\\0", 3)) == std::string::npos &&
-         n.find("..") == std::string::npos;
-}
-
-// A regular file directly in `dir`. Symbolic links are refused: one could
-// lead out of the folder.
-std::optional<fs::path> file_in(const fs::path& dir, const std::string& name) {
-  if (!plain_name(name)) return std::nullopt;
-  fs::path p = dir / name;
-  std::error_code ec;
-  if (fs::symlink_status(p, ec).type() != fs::file_type::regular) return std::nullopt;
-  return p;
 }
 
 // A regular file at `rel` (a '/'-separated path of plain names) below `root`.
@@ -108,21 +65,10 @@ void not_found(httplib::Response& res) {
 }
 
 // Files are read on every request, and browsers are told to ask again each
-// time: previews may be rebaked while someone looks at them. A content
-// provider of known length is also what keeps httplib from compressing the
-// answer: Brotli takes seconds over three.js, to save nothing on loopback.
+// time: previews may be rebaked while someone looks at them.
 void serve(const std::optional<fs::path>& p, httplib::Response& res) {
-  if (!p) return not_found(res);
-  std::ifstream f(*p, std::ios::binary);
-  if (!f) return not_found(res);
-  auto body = std::make_shared<std::string>(std::istreambuf_iterator<char>(f),
-                                            std::istreambuf_iterator<char>());
-  if (f.bad()) return not_found(res);
+  if (!p || !send_file(*p, res)) return not_found(res);
   res.set_header("Cache-Control", "no-cache");
-  res.set_content_provider(body->size(), content_type(*p),
-                           [body](size_t offset, size_t length, httplib::DataSink& sink) {
-                             return sink.write(body->data() + offset, length);
-                           });
 }
 
 nlohmann::json list_previews(const fs::path& dir) {

@@ -16,6 +16,7 @@
 #include "baker/cache/local_cache.h"
 #include "baker/cache/result_store.h"
 #include "baker/graph/hash.h"
+#include "baker/serve/http_files.h"
 
 #ifndef KILN_VERSION
 #define KILN_VERSION "0.0.0"
@@ -629,13 +630,9 @@ std::variant<fs::path, ServiceError> BakeService::output(const std::string& id,
                                          id, job_state_name(r->state))};
   // Output names are plain file names (bake checks them); anything else,
   // and links, are not among a bake's outputs.
-  const bool plain = !name.empty() && name != "." && name != ".." &&
-                     name.find_first_of(std::string("/\\\0", 3)) == std::string::npos;
-  const fs::path p = job_dir(id) / "out" / name;
-  std::error_code ec;
-  if (!plain || fs::symlink_status(p, ec).type() != fs::file_type::regular)
-    return ServiceError{404, fmt::format("bake '{}' has no file '{}'", id, name)};
-  return p;
+  std::optional<fs::path> p = file_in(job_dir(id) / "out", name);
+  if (!p) return ServiceError{404, fmt::format("bake '{}' has no file '{}'", id, name)};
+  return *p;
 }
 
 json BakeService::health() const {

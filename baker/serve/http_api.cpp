@@ -1,12 +1,11 @@
 #include "baker/serve/http_api.h"
 
 #include <algorithm>
-#include <fstream>
-#include <iterator>
-#include <memory>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+
+#include "baker/serve/http_files.h"
 
 namespace kiln {
 
@@ -97,29 +96,6 @@ bool is_tar_type(const std::string& t) {
       "application/gzip",  "application/x-gzip",  "application/zstd",
       "application/x-xz",  "application/x-bzip2", "application/octet-stream"};
   return std::find(std::begin(kTypes), std::end(kTypes), t) != std::end(kTypes);
-}
-
-const char* content_type(const fs::path& p) {
-  const std::string e = p.extension().string();
-  if (e == ".glb") return "model/gltf-binary";
-  if (e == ".gltf") return "model/gltf+json";
-  if (e == ".png") return "image/png";
-  return "application/octet-stream";
-}
-
-void serve_file(const fs::path& p, httplib::Response& res) {
-  std::ifstream f(p, std::ios::binary);
-  auto body = std::make_shared<std::string>(std::istreambuf_iterator<char>(f),
-                                            std::istreambuf_iterator<char>());
-  if (!f && !f.eof()) return send_error(res, 500, "cannot read " + p.filename().string());
-  res.status = 200;
-  res.set_header("Content-Disposition", "attachment; filename=\"" + p.filename().string() + "\"");
-  // A content provider of known length keeps httplib from compressing
-  // packs that are compressed already.
-  res.set_content_provider(body->size(), content_type(p),
-                           [body](size_t offset, size_t length, httplib::DataSink& sink) {
-                             return sink.write(body->data() + offset, length);
-                           });
 }
 
 }  // namespace
@@ -229,12 +205,14 @@ void add_api_routes(httplib::Server& svr, BakeService& service, const ApiOptions
                send_json(res, status, body);
              });
 
-  svr.Get(R"(/v1/bakes/([^/]+)/files/([^/]+))",
-          [&service](const httplib::Request& req, httplib::Response& res) {
-            auto r = service.output(req.matches[1], req.matches[2]);
-            if (auto* e = std::get_if<ServiceError>(&r)) return send_error(res, *e);
-            serve_file(std::get<fs::path>(r), res);
-          });
+  svr.Get(R"(/v1/bakes/([^/]+)/files/([^/]+))", [&service](const httplib::Request& req,
+                                                           httplib::Response& res) {
+    auto r = service.output(req.matches[1], req.matches[2]);
+    if (auto* e = std::get_if<ServiceError>(&r)) return send_error(res, *e);
+    const fs::path& p = std::get<fs::path>(r);
+    if (!send_file(p, res)) return send_error(res, 500, "cannot read " + p.filename().string());
+    res.set_header("Content-Disposition", "attachment; filename=\"" + p.filename().string() + "\"");
+  });
 
   svr.Get("/v1/health", [&service](const httplib::Request&, httplib::Response& res) {
     json h = service.health();

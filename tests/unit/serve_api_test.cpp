@@ -603,7 +603,9 @@ TEST(ServeApi, ManyClientsAtOnceLoseNothingAndDuplicateNothing) {
       << metrics;
   // Finished bakes live in the database and the data folder, not in memory:
   // a few hundred 16x16 bakes stay far below this bound.
-  EXPECT_LT(peak_rss_kib(), size_t(1536) * 1024);
+  const size_t peak = peak_rss_kib();
+  ASSERT_GT(peak, 0u) << "no VmHWM in /proc/self/status";
+  EXPECT_LT(peak, size_t(1536) * 1024);
 }
 
 }  // namespace
