@@ -62,9 +62,12 @@ else()
     "(or configure with -DKILN_BUILD_TESTS=OFF)")
 endif()
 
-# mesh_tangents_test compares with the reference MikkTSpace (npm `mikktspace`) through node.
-target_compile_definitions(mesh_tangents_test PRIVATE KILN_NODE="${KILN_NODE_EXECUTABLE}"
-  KILN_MIKKTSPACE_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/tools/mikktspace-reference.mjs")
+# mesh_tangents_test compares with the reference MikkTSpace (npm `mikktspace`)
+# through node; map_bake_test decodes baked normal maps with its tangents.
+foreach(test mesh_tangents_test map_bake_test)
+  target_compile_definitions(${test} PRIVATE KILN_NODE="${KILN_NODE_EXECUTABLE}"
+    KILN_MIKKTSPACE_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/tools/mikktspace-reference.mjs")
+endforeach()
 
 # The pack benchmarks compare sizes with gltfpack (npm `gltfpack`) through node.
 if(TARGET kiln_bench)

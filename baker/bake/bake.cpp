@@ -24,6 +24,7 @@
 #include "formats/io/atomic_file.h"
 #include "formats/pack/pack_writer.h"
 #include "packer/pack_builder.h"
+#include "packer/program_kinds.h"
 #include "packer/programs.h"
 
 namespace kiln {
@@ -113,9 +114,8 @@ PreviewImages encode_preview_images(const std::vector<const Material*>& material
                                     CacheStore* store) {
   std::map<Hash128, const Texture*> unique;
   for (const Material* m : materials)
-    for (const MaterialTexture* t :
-         {&m->base_color, &m->metallic_roughness, &m->normal, &m->occlusion, &m->emissive})
-      if (*t) unique.emplace(t->hash, t->texture.get());
+    for (const MaterialSlot& s : texture_slots(*m))
+      if (*s.texture) unique.emplace(s.texture->hash, s.texture->texture.get());
   std::vector<std::pair<Hash128, const Texture*>> list(unique.begin(), unique.end());
   std::vector<std::vector<uint8_t>> pngs(list.size());
   tbb::parallel_for(size_t(0), list.size(), [&](size_t i) {
@@ -125,6 +125,42 @@ PreviewImages encode_preview_images(const std::vector<const Material*>& material
   PreviewImages images;
   for (size_t i = 0; i < list.size(); ++i) images.emplace(list[i].first, std::move(pngs[i]));
   return images;
+}
+
+// The names of the textured slots of `m`, or "" when it has none.
+std::string textured_slot_names(const Material& m) {
+  std::string names;
+  for (const MaterialSlot& s : texture_slots(m))
+    if (*s.texture) names += (names.empty() ? "" : ", ") + std::string(s.name);
+  return names;
+}
+
+// A textured material on vertices without UVs samples one texel everywhere
+// (the packer writes zero UVs), which no viewer can show as meant. Only the
+// static and dynamic programs take UVs from the mesh; the others make their
+// own. A warning, not an error: the bake is still well-formed.
+void warn_of_textures_without_uvs(const ResolvedExport& x, const JsonDocument& doc,
+                                  const Mesh& mesh, const ExportOptions& options,
+                                  const std::vector<const Material*>& materials, uint32_t slots,
+                                  Diagnostics& diags) {
+  if (!find_program_kind(x.decl.program)->vertex_layout || mesh.corner_count() == 0) return;
+  const std::vector<std::string>& attrs = options.program.attributes;
+  const bool laid_out = std::find(attrs.begin(), attrs.end(), "uv0") != attrs.end();
+  if (laid_out && !mesh.corner_uv0.empty()) return;
+  for (size_t k = 0; k < materials.size() && k < slots; ++k) {
+    const std::string textured = textured_slot_names(*materials[k]);
+    if (textured.empty()) continue;
+    const std::string why =
+        !laid_out ? std::string("the export's vertex attributes leave out uv0")
+                  : fmt::format(
+                        "mesh '{}' has no UVs (add mesh.uvproject, or import a mesh with "
+                        "UVs)",
+                        x.decl.mesh);
+    diags.warning(doc, x.decl.pointer + "/materials/" + std::to_string(k), "",
+                  fmt::format("export '{}': material '{}' is textured ({}) but {}: every texture "
+                              "shows a single texel",
+                              x.decl.name, materials[k]->name, textured, why));
+  }
 }
 
 }  // namespace
@@ -363,8 +399,10 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
         uint32_t slots = 0;
         for (const GeoBuffer& gb : outputs[i].mesh.geobuffers)
           slots = std::max(slots, gb.material + 1);
+        warn_of_textures_without_uvs(x, doc, *std::get<std::shared_ptr<Mesh>>(value_of(x.node)),
+                                     export_options[i], outputs[i].mesh.materials, slots, diags);
         // Shadow volumes are not shaded: no material is needed.
-        if (slots > x.materials.size() && x.decl.program != "shadow")
+        if (slots > x.materials.size() && find_program_kind(x.decl.program)->shaded)
           diags.warning(
               doc, x.decl.pointer, "",
               fmt::format("export '{}': the mesh uses {} material slot{} but the export names "
@@ -377,16 +415,19 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
 
     std::vector<PackMeshExport> meshes;
     std::vector<PackTextureExport> textures;
-    std::vector<PreviewSource> scene_sources;  // every mesh export, in export order
-    meshes.reserve(outputs.size());            // scene_sources point into it
+    // Every mesh export a game's colour pass draws, in export order.
+    std::vector<PreviewSource> scene_sources;
+    meshes.reserve(outputs.size());  // scene_sources point into it
     for (size_t i = 0; i < outputs.size(); ++i) {
       if (!wanted[i]) continue;
       ExportOutput& out = outputs[i];
       for (GltfFile& f : out.files) files.push_back({opts.out_dir / f.name, std::move(f.bytes), i});
       if (out.is_mesh) {
         meshes.push_back(std::move(out.mesh));
-        scene_sources.push_back(std::move(out.preview));
-        scene_sources.back().geobuffers = &meshes.back().geobuffers;
+        if (find_program_kind(graph.exports[i].decl.program)->in_scene) {
+          scene_sources.push_back(std::move(out.preview));
+          scene_sources.back().geobuffers = &meshes.back().geobuffers;
+        }
       } else {
         textures.push_back(out.texture);
       }

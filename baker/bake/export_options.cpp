@@ -6,6 +6,8 @@
 
 #include <fmt/format.h>
 
+#include "packer/program_kinds.h"
+
 namespace kiln {
 
 namespace {
@@ -78,8 +80,9 @@ bool read_export_options(const ExportDecl& x, const JsonDocument& doc, Diagnosti
   Reader r(x, doc, diags);
   ProgramOptions& p = out.program;
   p.program = x.program;
-  const bool vertex_program = p.program == "static" || p.program == "dynamic";
-  const bool sprite_program = p.program == "sprites" || p.program == "trees";
+  const ProgramKind* kind = find_program_kind(p.program);
+  const bool vertex_program = kind && kind->vertex_layout;
+  const bool sprite_program = kind && kind->sprite_quads;
   if (!x.vertex.is_null() && !vertex_program)
     r.error("/vertex", fmt::format("\"vertex\" applies to the static and dynamic programs, not "
                                    "'{}' (its layout is fixed: docs/programs.md)",

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "baker/mesh/tangents.h"
+#include "packer/program_kinds.h"
 #include "packer/vertex_layout.h"
 
 namespace kiln {
@@ -319,7 +320,8 @@ void PreviewBuilder::add(const PreviewSource& source) {
     else
       p = surface_primitive(gb, source.mesh_has_tangents);
     if (p.indices.empty()) continue;
-    p.material = program == "shadow" ? -1 : material_for(material, p.mode == GltfMode::lines);
+    const ProgramKind* kind = find_program_kind(program);
+    p.material = kind && !kind->shaded ? -1 : material_for(material, p.mode == GltfMode::lines);
     const bool normal_mapped = p.material >= 0 && doc_.materials[p.material].normal_image >= 0;
     if (!normal_mapped)
       p.tangents.clear();

@@ -6,14 +6,19 @@
 
 #include <fmt/format.h>
 
+#include "packer/program_kinds.h"
+
 namespace kiln {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& known_programs() {
-  static const std::vector<std::string> programs{"static",     "dynamic",  "sprites", "trees",
-                                                 "thicklines", "outlines", "finns",   "shadow"};
+  static const std::vector<std::string> programs = [] {
+    std::vector<std::string> names;
+    for (const ProgramKind& k : kProgramKinds) names.emplace_back(k.name);
+    return names;
+  }();
   return programs;
 }
 

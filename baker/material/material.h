@@ -3,6 +3,7 @@
 // writers can store a texture used twice only once.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 
@@ -43,9 +44,26 @@ struct Material {
   size_t bytes() const { return sizeof(Material); }
 };
 
-// The alpha mode with auto resolved: blend when the base colour factor's
-// alpha or any base colour texel's alpha (at 8 bits, as previews store it)
-// is below 1, else opaque.
+// A texture slot of a material by the name of its op input.
+struct MaterialSlot {
+  const char* name;
+  const MaterialTexture* texture;
+};
+
+// Every texture slot of `m`, used or not, in the order of the material op's inputs.
+std::array<MaterialSlot, 5> texture_slots(const Material& m);
+
+// The lowest and highest alpha of the base colour as a renderer sees it: the
+// factor's alpha times each texel's alpha at 8 bits (as previews and packs
+// store it), or the factor's alone without a texture.
+struct AlphaRange {
+  float lowest = 1.0f;
+  float highest = 1.0f;
+};
+AlphaRange base_color_alpha_range(const Material& m);
+
+// The alpha mode with auto resolved: blend when the base colour's alpha
+// (base_color_alpha_range) is ever below 1, else opaque.
 Material::AlphaMode resolved_alpha_mode(const Material& m);
 
 // glTF's name of a resolved mode: "OPAQUE", "MASK" or "BLEND".

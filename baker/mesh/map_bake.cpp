@@ -57,7 +57,7 @@ glm::vec3 safe_normalize(glm::vec3 v, glm::vec3 fallback) {
 
 LowSurface prepare_low(const Mesh& low, const Mesh* cage, const MapBakeOptions& o) {
   if (low.corner_uv0.empty())
-    throw std::invalid_argument("the low mesh has no UV0 to bake into (add mesh.uv_project)");
+    throw std::invalid_argument("the low mesh has no UV0 to bake into (add mesh.uvproject)");
   if (cage && (cage->vertex_count() != low.vertex_count() || cage->face_begin != low.face_begin ||
                cage->corner_vertex != low.corner_vertex))
     throw std::invalid_argument(

@@ -57,7 +57,16 @@ class Generator {
  private:
   glm::dvec3 pos(uint32_t c) const { return glm::dvec3(m_.positions[m_.corner_vertex[c]]); }
   glm::dvec3 nrm(uint32_t c) const { return glm::dvec3(m_.corner_normal[c]); }
-  glm::dvec2 uv(uint32_t c) const { return glm::dvec2(m_.corner_uv0[c]); }
+  // MikkTSpace's texture space has v growing upwards, glTF's (kiln's) has v
+  // growing downwards from the image's top-left. Feeding v flipped, as
+  // Blender's glTF exporter and the Khronos sample viewer do, makes the
+  // bitangent cross(N, T) * w point towards decreasing glTF v, the image's up,
+  // which is where glTF normal maps keep +Y. The tangent (towards +u) and the
+  // groups are unchanged by the flip; only w changes sign.
+  glm::dvec2 uv(uint32_t c) const {
+    const glm::vec2 t = m_.corner_uv0[c];
+    return glm::dvec2(double(t.x), 1.0 - double(t.y));
+  }
 
   void triangulate() {
     for (uint32_t f = 0; f < m_.face_count(); ++f) {

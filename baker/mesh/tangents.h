@@ -12,7 +12,13 @@
 // tangent-space group (the "4-rule groups", in the reference's order). A
 // group's tangent is the angle-weighted sum of its triangles' tangents, each
 // projected into the plane of the corner normal, normalised; w = +1 for
-// orientation-preserving groups, else -1 (glTF: bitangent = cross(N, T) * w).
+// orientation-preserving groups, else -1.
+//
+// The frame is glTF's: bitangent = cross(N, T) * w points towards decreasing
+// v (glTF's UV origin is the image's top-left, so that is the image's up and
+// a normal map's +Y), and w = +1 for an unmirrored, upright mapping. The
+// reference assumes v grows upwards, so it is fed v flipped (1 - v), as
+// Blender's glTF exporter does.
 // A quad corner in two groups gets their normalised mean. Computed in double
 // rather than the reference's float; the reference's angular subgroup split
 // is skipped (its default threshold of 180 degrees only splits exactly
@@ -31,7 +37,7 @@ namespace kiln {
 
 // Tangents for every corner from corner_normal and corner_uv0, which must be
 // present (std::invalid_argument otherwise). Unit xyz orthogonal to the
-// corner normal (for unit normals), w = +-1.
+// corner normal (for unit normals), w = +-1, in glTF's frame (above).
 std::vector<glm::vec4> mikktspace_tangents(const Mesh& mesh);
 
 }  // namespace kiln

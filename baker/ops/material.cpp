@@ -1,6 +1,8 @@
 // The material op: glTF metallic-roughness factors plus optional textures.
 #include <memory>
 
+#include <fmt/format.h>
+
 #include "baker/material/material.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
@@ -13,6 +15,31 @@ MaterialTexture texture_slot(const OpContext& ctx, const char* name) {
   const int i = ctx.input_index(name);
   if (i < 0) return {};
   return {ctx.share_as<Texture>(size_t(i)), ctx.input_hash(size_t(i))};
+}
+
+// A mask or blend material whose alpha never leaves the range that draws
+// every texel solid looks broken in every viewer (a cut-out fence drawn as
+// solid quads, a blended pane with nothing to blend), and one whose alpha
+// never reaches a mask's cutoff draws nothing. None of these is an error: a
+// base colour may be meant to change later.
+void warn_of_alpha_that_cannot_work(OpContext& ctx, const Material& m) {
+  const AlphaRange a = base_color_alpha_range(m);
+  if (m.alpha_mode == Material::AlphaMode::mask && a.lowest >= m.alpha_cutoff)
+    ctx.log(fmt::format("alpha_mode is mask, but the base colour's alpha never drops below "
+                        "alpha_cutoff {:.3g} (its lowest is {:.3g}): nothing is cut away and the "
+                        "surface renders solid",
+                        m.alpha_cutoff, a.lowest),
+            "alpha_mode");
+  else if (m.alpha_mode == Material::AlphaMode::mask && a.highest < m.alpha_cutoff)
+    ctx.log(fmt::format("alpha_mode is mask, but the base colour's alpha never reaches "
+                        "alpha_cutoff {:.3g} (its highest is {:.3g}): everything is cut away",
+                        m.alpha_cutoff, a.highest),
+            "alpha_mode");
+  if (m.alpha_mode == Material::AlphaMode::blend && a.lowest >= 1.0f)
+    ctx.log(
+        "alpha_mode is blend, but the base colour is opaque everywhere (alpha 1): the surface "
+        "renders as opaque would, at blending's cost (sorting, no depth writes)",
+        "alpha_mode");
 }
 
 Value run_material(OpContext& ctx) {
@@ -36,6 +63,7 @@ Value run_material(OpContext& ctx) {
   m->normal = texture_slot(ctx, "normal");
   m->occlusion = texture_slot(ctx, "occlusion");
   m->emissive = texture_slot(ctx, "emissive");
+  warn_of_alpha_that_cannot_work(ctx, *m);
   return m;
 }
 
@@ -48,7 +76,7 @@ InputSpec optional_texture(const char* name) {
 OpSpec material_spec() {
   OpSpec s;
   s.name = "material";
-  s.version = 2;
+  s.version = 3;
   s.doc = "A glTF metallic-roughness material; every texture is optional.";
   s.inputs = {optional_texture("base_color"), optional_texture("metallic_roughness"),
               optional_texture("normal"), optional_texture("occlusion"),

@@ -76,9 +76,10 @@ Value run_tangents(OpContext& ctx) {
 
 OpSpec tangents_spec() {
   return mesh_op_spec(
-      "mesh.tangents", 1,
-      "Computes corner tangents by MikkTSpace from the normals and first UVs, so normal maps baked "
-      "elsewhere shade correctly; needs both.",
+      "mesh.tangents", 2,
+      "Computes corner tangents by MikkTSpace from the normals and first UVs, in glTF's frame "
+      "(bitangent cross(N, T) * w towards the image's up), so normal maps baked elsewhere shade "
+      "correctly; needs both.",
       {}, run_tangents);
 }
 

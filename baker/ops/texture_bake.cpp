@@ -76,10 +76,11 @@ Value run_bake(OpContext& ctx) {
 OpSpec bake_spec() {
   OpSpec s;
   s.name = "texture.bake";
-  s.version = 1;
+  s.version = 2;
   s.doc =
       "Bakes a map of the high mesh onto the low mesh's UV0 by casting rays (Embree): ambient "
-      "occlusion, a tangent-space normal map in the frame glTF previews use, height, thickness "
+      "occlusion, a tangent-space normal map in glTF's convention (+X right, +Y up in the image, "
+      "MikkTSpace frame), height, thickness "
       "or bent normals. Rays start frontal_distance above the low surface (or on the cage) and "
       "run to rear_distance below it; the first high-mesh hit counts.";
   s.inputs = {InputSpec{"low", ValueType::mesh}, InputSpec{"high", ValueType::mesh},

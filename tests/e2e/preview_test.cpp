@@ -132,22 +132,36 @@ TEST(Preview, ReportBoundsAreThePositionBoundsOfThePreview) {
   }
 }
 
-TEST(Preview, SceneHoldsEveryMeshExportAsANode) {
+// The scene shows what a game's colour pass draws: every mesh export but the
+// shadow-volume input, which feeds a stencil pass and, drawn in place, would
+// hide the meshes it shadows.
+TEST(Preview, SceneHoldsEveryDrawnMeshExportAsANodeAndNoShadowInput) {
+  const fs::path project = kAssets / "programs/programs.kiln.json";
   Bake b;
-  bake(b, kAssets / "programs/programs.kiln.json");
+  bake(b, project);
+  const auto programs = programs_of(project);
   const kiln::test::Glb g = b.glb("programs.scene");
   std::vector<std::string> nodes, expected;
   for (const json& n : g.json["nodes"]) nodes.push_back(n["name"]);
   std::vector<double> lo(3, 1e30), hi(3, -1e30);
+  size_t shadows = 0;
   for (const json& e : b.report["exports"]) {
     if (!e.contains("bounds")) continue;
+    if (programs.at(e["name"]) == "shadow") {
+      ++shadows;
+      // Still in its own file, for whoever builds shadow volumes from it.
+      EXPECT_TRUE(fs::exists(b.out() / (e["name"].get<std::string>() + ".glb")));
+      continue;
+    }
     expected.push_back(e["name"]);
     for (int i = 0; i < 3; ++i) {
       lo[i] = std::min(lo[i], e["bounds"]["min"][i].get<double>());
       hi[i] = std::max(hi[i], e["bounds"]["max"][i].get<double>());
     }
   }
+  EXPECT_EQ(shadows, 1u) << "the sample has one shadow export";
   EXPECT_EQ(nodes, expected);
+  for (const json& m : g.json["meshes"]) EXPECT_NE(m["extras"]["program"], "shadow") << m["name"];
   EXPECT_EQ(g.json["scenes"][0]["nodes"].size(), expected.size());
   EXPECT_EQ(g.json["scenes"][0]["name"], "programs");
   const json& scene = b.report["projects"][0]["scene"];
@@ -271,6 +285,63 @@ TEST(Preview, TwoOutputsOfOneNameAreAnErrorNamingTheExport) {
   EXPECT_NE(r.err.find("/exports/1"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("clash.scene.glb would be written twice"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir.path() / "out" / "box.glb")) << "nothing is written";
+}
+
+// Looks that cannot work are warned of at the parameter or export to change,
+// and the bake still succeeds: a mask whose alpha never drops below its
+// cutoff (solid quads), a blend that is opaque everywhere, and textured
+// materials on vertices without UVs (one texel everywhere), whether the mesh
+// has none or the export's vertex layout leaves them out.
+TEST(Preview, LooksThatCannotWorkAreWarnedAtTheirPointers) {
+  kiln::test::TempDir dir;
+  std::ofstream(dir.path() / "flat.obj") << "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
+  const fs::path project = dir.path() / "looks.kiln.json";
+  std::ofstream(project) << R"({"kiln": 1, "name": "looks",
+    "ops": [
+      {"id": "opaque", "op": "texture.flat", "params": {"width": 8, "height": 8, "color": "#ff8800ff"}},
+      {"id": "cutout", "op": "material", "in": {"base_color": "opaque"},
+       "params": {"alpha_mode": "mask", "alpha_cutoff": 0.5}},
+      {"id": "pane", "op": "material", "params": {"alpha_mode": "blend"}},
+      {"id": "painted", "op": "material", "in": {"base_color": "opaque"}},
+      {"id": "grid", "op": "mesh.grid"},
+      {"id": "bare", "op": "mesh.import", "params": {"file": "flat.obj"}}
+    ],
+    "exports": [
+      {"name": "fence", "mesh": "grid", "materials": ["cutout"]},
+      {"name": "window", "mesh": "grid", "materials": ["pane"]},
+      {"name": "bare", "mesh": "bare", "materials": ["painted"]},
+      {"name": "stripped", "mesh": "grid", "materials": ["painted"],
+       "vertex": {"attributes": ["position", "normal"]}}
+    ]})";
+  Bake b;
+  std::vector<std::string> args = {"bake",     project.string(),
+                                   "-o",       b.out().string(),
+                                   "--report", (b.dir.path() / "report.json").string()};
+  RunResult r = kiln(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto warned = [&](const std::string& where, const std::string& what) {
+    for (size_t at = r.err.find(where); at != std::string::npos; at = r.err.find(where, at + 1)) {
+      const size_t end = r.err.find('\n', at);
+      const std::string line = r.err.substr(at, end == std::string::npos ? end : end - at);
+      if (line.find(what) != std::string::npos) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(warned("/ops/1/params/alpha_mode", "never drops below alpha_cutoff 0.5")) << r.err;
+  EXPECT_TRUE(warned("/ops/2/params/alpha_mode", "opaque everywhere")) << r.err;
+  EXPECT_TRUE(warned("/exports/2/materials/0", "mesh 'bare' has no UVs")) << r.err;
+  EXPECT_TRUE(warned("/exports/3/materials/0", "leave out uv0")) << r.err;
+  EXPECT_FALSE(warned("/exports/0/materials/0", "single texel")) << r.err;
+  EXPECT_NE(r.err.find("looks.kiln.json:"), std::string::npos) << r.err;
+  // The report carries the op's warning in its log, with the parameter.
+  const json report = json::parse(slurp(b.dir.path() / "report.json"));
+  bool logged = false;
+  for (const json& op : report["ops"])
+    if (op["id"] == "cutout")
+      for (const json& line : op.value("log", json::array()))
+        logged |= line.value("param", "") == "alpha_mode";
+  EXPECT_TRUE(logged) << report.dump(2);
+  EXPECT_TRUE(fs::exists(b.out() / "looks.kpack"));
 }
 
 }  // namespace

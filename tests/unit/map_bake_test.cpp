@@ -11,6 +11,7 @@
 #include "baker/bake/preview.h"
 #include "baker/mesh/combine.h"
 #include "baker/mesh/map_bake.h"
+#include "baker/mesh/normals.h"
 #include "baker/mesh/primitives.h"
 #include "baker/mesh/ray_scene.h"
 #include "baker/mesh/subdivide.h"
@@ -18,6 +19,7 @@
 #include "baker/mesh/transform.h"
 #include "baker/mesh/triangulate.h"
 #include "packer/programs.h"
+#include "support/mikktspace_reference.h"
 
 namespace {
 
@@ -151,16 +153,24 @@ TEST(MapBake, BentNormalsLeanAwayFromAWall) {
   EXPECT_NEAR(near_wall.y, 0.0f, 0.1f);
 }
 
-// The normal map of a subdivided sphere baked onto its coarse cage, decoded
-// the way glTF viewers do (T, B = w * cross(N, T) and N interpolated per
-// vertex from the cage's MikkTSpace tangents), reproduces the fine surface's
-// normals: at every texel centre on the cage, within 0.25 degrees (16-bit
-// texels and the fine mesh's own faceting; 0.03 is typical).
-TEST(MapBake, NormalMapOfASubdividedSphereMatchesTheFineNormalsOnTheCage) {
-  const Mesh cage = kiln::make_sphere(1.0f, 12, 6);
+// How well a normal map of a subdivided sphere, baked onto its coarse cage
+// (smooth or faceted normals), decodes to the fine surface's normals when read
+// the way glTF viewers read it: glTF's normal texture convention (+Y towards
+// the image's top) in the frame T, B = w * cross(N, T), N interpolated per
+// vertex, from tangents the reference MikkTSpace makes for glTF UVs (as a
+// viewer makes them; not kiln's). In degrees, at texel centres inside the
+// cage's triangles; `worst_y_down` reads the same map with +Y down.
+struct SphereDecoding {
+  double worst = 0.0, mean = 0.0, worst_y_down = 0.0;
+  size_t checked = 0;
+};
+
+SphereDecoding decode_sphere_bake(bool faceted_cage) {
+  Mesh cage = kiln::make_sphere(1.0f, 12, 6);
+  if (faceted_cage) cage.corner_normal = kiln::flat_corner_normals(cage);
   kiln::SubdivideOptions so;
   so.levels = 3;
-  Mesh fine = kiln::subdivide_catmull_clark(cage, so);
+  Mesh fine = kiln::subdivide_catmull_clark(kiln::make_sphere(1.0f, 12, 6), so);
   // Pushed out onto the unit sphere, whose normal at x is x itself.
   for (glm::vec3& p : fine.positions) p = glm::normalize(p);
   for (size_t c = 0; c < fine.corner_count(); ++c)
@@ -178,9 +188,11 @@ TEST(MapBake, NormalMapOfASubdividedSphereMatchesTheFineNormalsOnTheCage) {
 
   Mesh tri = cage;
   kiln::triangulate_mesh(tri);
-  const std::vector<glm::vec4> tangents = kiln::mikktspace_tangents(tri);
-  double worst = 0.0, sum = 0.0;
-  size_t checked = 0;
+  const std::vector<glm::vec4> tangents = kiln::test::reference_tangents(tri, "cage");
+  EXPECT_EQ(tangents.size(), tri.corner_count());
+  if (tangents.size() != tri.corner_count()) return {};
+  SphereDecoding r;
+  double sum = 0.0;
   for (int y = 0; y < size; y += 3)
     for (int x = 0; x < size; x += 3) {
       const glm::dvec2 uv((x + 0.5) / size, (y + 0.5) / size);
@@ -205,22 +217,43 @@ TEST(MapBake, NormalMapOfASubdividedSphereMatchesTheFineNormalsOnTheCage) {
           bt += w[i] * ct.w * glm::cross(cn, glm::vec3(ct));
         }
         const glm::mat3 tbn(glm::normalize(tg), glm::normalize(bt), glm::normalize(n));
-        const glm::vec3 decoded = glm::normalize(tbn * vector_at(t, x, y));
+        const glm::vec3 stored = vector_at(t, x, y);
         // Where the cage's normal line meets the unit sphere.
         const glm::dvec3 pd(p), nd(glm::normalize(n));
         const double pn = glm::dot(pd, nd);
         const double s = -pn + std::sqrt(pn * pn - (glm::dot(pd, pd) - 1.0));
         const glm::vec3 expected(glm::normalize(pd + s * nd));
-        const double err = angle_degrees(decoded, expected);
-        worst = std::max(worst, err);
+        const double err = angle_degrees(glm::normalize(tbn * stored), expected);
+        const glm::vec3 y_down(stored.x, -stored.y, stored.z);
+        r.worst_y_down =
+            std::max(r.worst_y_down, angle_degrees(glm::normalize(tbn * y_down), expected));
+        r.worst = std::max(r.worst, err);
         sum += err;
-        ++checked;
+        ++r.checked;
         break;
       }
     }
-  ASSERT_GT(checked, 4000u);
-  EXPECT_LT(worst, 0.25) << "mean " << sum / double(checked);
-  EXPECT_LT(sum / double(checked), 0.05);
+  r.mean = r.checked ? sum / double(r.checked) : 0.0;
+  return r;
+}
+
+// Within 0.25 degrees (16-bit texels and the fine mesh's own faceting; 0.03
+// is typical) on a smooth cage, whose map is nearly flat.
+TEST(MapBake, NormalMapOfASubdividedSphereDecodedInGltfsFrameMatchesTheFineNormals) {
+  const SphereDecoding r = decode_sphere_bake(false);
+  ASSERT_GT(r.checked, 4000u);
+  EXPECT_LT(r.worst, 0.25) << "mean " << r.mean;
+  EXPECT_LT(r.mean, 0.05);
+}
+
+// On a faceted cage the map bends normals by up to the facets' angle, so a
+// map in another frame (+Y down, as before glTF's frame was kiln's) is off
+// by degrees while glTF's frame still decodes within 0.25 degrees.
+TEST(MapBake, NormalMapOnAFacetedCageDecodesInGltfsFrameAndNotWithYDown) {
+  const SphereDecoding r = decode_sphere_bake(true);
+  ASSERT_GT(r.checked, 4000u);
+  EXPECT_LT(r.worst, 0.25) << "mean " << r.mean;
+  EXPECT_GT(r.worst_y_down, 5.0);
 }
 
 // bake_map's frame is MikkTSpace over the low mesh's triangulation; the glTF

@@ -29,7 +29,7 @@ std::shared_ptr<Material> run_material(TestInputs& inputs, const nlohmann::json&
 
 TEST(MaterialOp, SpecDeclaresOptionalTextureInputs) {
   const kiln::OpSpec& spec = material_spec();
-  EXPECT_EQ(spec.version, 2);
+  EXPECT_EQ(spec.version, 3);
   EXPECT_EQ(spec.output, kiln::ValueType::material);
   std::vector<std::string> names;
   for (const kiln::InputSpec& in : spec.inputs) {
@@ -82,6 +82,57 @@ TEST(MaterialOp, AutoAlphaIsBlendOnlyWhereTheBaseColourIsTranslucent) {
   EXPECT_STREQ(kiln::alpha_mode_name(Material::AlphaMode::blend), "BLEND");
   EXPECT_STREQ(kiln::alpha_mode_name(Material::AlphaMode::mask), "MASK");
   EXPECT_STREQ(kiln::alpha_mode_name(Material::AlphaMode::opaque), "OPAQUE");
+}
+
+// The lines the material op logs for `overrides` and a base colour texture
+// whose texel alphas (8-bit) are `alphas`, or none without alphas.
+std::vector<kiln::OpLogLine> alpha_warnings(const nlohmann::json& overrides,
+                                            std::vector<int> alphas = {}) {
+  TestInputs inputs;
+  if (!alphas.empty()) {
+    auto t = std::make_shared<Texture>(int(alphas.size()), 1);
+    for (size_t i = 0; i < alphas.size(); ++i)
+      for (int c = 0; c < 4; ++c)
+        t->pixel(int(i), 0)[c] = uint16_t(c == 3 ? alphas[i] * 257 : 40000);
+    inputs.add("base_color", t, {7, 7});
+  }
+  std::vector<kiln::OpLogLine> log;
+  kiln::test::run_op("material", overrides, inputs, "mat", &log);
+  return log;
+}
+
+TEST(MaterialOp, WarnsOfAMaskThatCutsNothingAwayOrEverything) {
+  const nlohmann::json mask = {{"alpha_mode", "mask"}, {"alpha_cutoff", 0.5}};
+  // Opaque everywhere: the quads render solid.
+  std::vector<kiln::OpLogLine> log = alpha_warnings(mask, {255, 200, 128});
+  ASSERT_EQ(log.size(), 1u);
+  EXPECT_EQ(log[0].param, "alpha_mode");
+  EXPECT_NE(log[0].message.find("never drops below alpha_cutoff 0.5"), std::string::npos)
+      << log[0].message;
+  // One texel below the cutoff is a working mask.
+  EXPECT_TRUE(alpha_warnings(mask, {255, 127}).empty());
+  // The factor scales the texture's alpha as a renderer does.
+  nlohmann::json faded = mask;
+  faded["base_color_factor"] = {1.0, 1.0, 1.0, 0.4};
+  log = alpha_warnings(faded, {255, 250});
+  ASSERT_EQ(log.size(), 1u);
+  EXPECT_NE(log[0].message.find("everything is cut away"), std::string::npos) << log[0].message;
+  // Without a texture the factor alone decides.
+  EXPECT_EQ(alpha_warnings(mask).size(), 1u);
+}
+
+TEST(MaterialOp, WarnsOfABlendThatIsOpaqueEverywhere) {
+  const nlohmann::json blend = {{"alpha_mode", "blend"}};
+  std::vector<kiln::OpLogLine> log = alpha_warnings(blend, {255, 255});
+  ASSERT_EQ(log.size(), 1u);
+  EXPECT_EQ(log[0].param, "alpha_mode");
+  EXPECT_TRUE(alpha_warnings(blend, {255, 254}).empty());
+  EXPECT_EQ(alpha_warnings(blend).size(), 1u);
+  EXPECT_TRUE(
+      alpha_warnings({{"alpha_mode", "blend"}, {"base_color_factor", {1, 1, 1, 0.9}}}).empty());
+  // Auto and opaque never warn: auto picks blend only where alpha drops.
+  EXPECT_TRUE(alpha_warnings(nlohmann::json::object(), {255}).empty());
+  EXPECT_TRUE(alpha_warnings({{"alpha_mode", "opaque"}}, {0}).empty());
 }
 
 TEST(MaterialOp, DefaultsAreGltfDefaultsWithNoTextures) {

@@ -1,20 +1,18 @@
-// MikkTSpace tangents: defining properties, and agreement with the reference
-// implementation (the `mikktspace` npm package, run through node).
+// MikkTSpace tangents: defining properties in glTF's frame, and agreement with
+// the reference implementation (the `mikktspace` npm package, run through
+// node, fed v flipped as glTF producers feed it).
 #include <cmath>
-#include <cstdlib>
-#include <fstream>
 #include <numbers>
 #include <string>
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "baker/mesh/adjacency.h"
 #include "baker/mesh/mesh.h"
 #include "baker/mesh/normals.h"
 #include "baker/mesh/primitives.h"
 #include "baker/mesh/tangents.h"
-#include "support/temp_dir.h"
+#include "support/mikktspace_reference.h"
 
 namespace {
 
@@ -74,24 +72,68 @@ Mesh twisted_sheet() {
   return m;
 }
 
-TEST(MeshTangents, PlanarGridTangentsFollowPlusU) {
+// glTF's UV origin is the image's top-left, so an upright mapping of the XY
+// grid (the image's top at +Y) has v = 1 - y, and the bitangent
+// cross(N, T) * w must point to +Y, where v decreases: the way a normal map's
+// +Y (image up) lies on the surface.
+TEST(MeshTangents, UprightMappingHasPositiveSignAndBitangentTowardsImageUp) {
+  const Mesh m =
+      grid(4, [](int i, int j) { return glm::vec2(float(i) * 0.25f, 1.0f - float(j) * 0.25f); });
+  for (const glm::vec4& t : kiln::mikktspace_tangents(m)) {
+    EXPECT_NEAR(glm::length(glm::vec3(t) - glm::vec3(1, 0, 0)), 0.0f, 1e-6f);
+    EXPECT_EQ(t.w, 1.0f);
+    EXPECT_GT((glm::cross(glm::vec3(0, 0, 1), glm::vec3(t)) * t.w).y, 0.99f);
+  }
+}
+
+// The same grid with v growing upwards shows its image upside down: the
+// bitangent still points where v decreases, now -Y, so w is -1.
+TEST(MeshTangents, UpsideDownMappingHasNegativeSign) {
   const Mesh m =
       grid(4, [](int i, int j) { return glm::vec2(float(i) * 0.25f, float(j) * 0.25f); });
   for (const glm::vec4& t : kiln::mikktspace_tangents(m)) {
     EXPECT_NEAR(glm::length(glm::vec3(t) - glm::vec3(1, 0, 0)), 0.0f, 1e-6f);
-    EXPECT_EQ(t.w, 1.0f);
+    EXPECT_EQ(t.w, -1.0f);
+    EXPECT_LT((glm::cross(glm::vec3(0, 0, 1), glm::vec3(t)) * t.w).y, -0.99f);
   }
 }
 
 TEST(MeshTangents, MirroredUVsFlipTheSign) {
-  const Mesh m =
-      grid(4, [](int i, int j) { return glm::vec2(1.0f - float(i) * 0.25f, float(j) * 0.25f); });
+  const Mesh m = grid(
+      4, [](int i, int j) { return glm::vec2(1.0f - float(i) * 0.25f, 1.0f - float(j) * 0.25f); });
   for (const glm::vec4& t : kiln::mikktspace_tangents(m)) {
     EXPECT_NEAR(glm::length(glm::vec3(t) - glm::vec3(-1, 0, 0)), 0.0f, 1e-6f);
-    // The bitangent cross(N, T) * w must still point along +v = +Y.
+    // The bitangent cross(N, T) * w must still point where v decreases, +Y.
     EXPECT_EQ(t.w, -1.0f);
     EXPECT_GT((glm::cross(glm::vec3(0, 0, 1), glm::vec3(t)) * t.w).y, 0.99f);
   }
+}
+
+// On any mesh, each corner's bitangent lies on the side of decreasing v of
+// its own triangle: dot(cross(N, T) * w, -dP/dv) > 0, dP/dv from the
+// triangle's positions and UVs (triangles of no UV area excepted).
+TEST(MeshTangents, BitangentPointsTowardsDecreasingVOnEveryTriangle) {
+  const Mesh m = triangulated(twisted_sheet());
+  const std::vector<glm::vec4> t = kiln::mikktspace_tangents(m);
+  size_t checked = 0;
+  for (size_t f = 0; f < m.face_count(); ++f) {
+    const uint32_t b = m.face_begin[f];
+    const glm::dvec3 p0(m.positions[m.corner_vertex[b]]), p1(m.positions[m.corner_vertex[b + 1]]),
+        p2(m.positions[m.corner_vertex[b + 2]]);
+    const glm::dvec2 t0(m.corner_uv0[b]), t1(m.corner_uv0[b + 1]), t2(m.corner_uv0[b + 2]);
+    const glm::dvec3 e1 = p1 - p0, e2 = p2 - p0;
+    const glm::dvec2 d1 = t1 - t0, d2 = t2 - t0;
+    const double det = d1.x * d2.y - d1.y * d2.x;
+    if (std::abs(det) < 1e-12) continue;
+    const glm::dvec3 dp_dv = (d1.x * e2 - d2.x * e1) / det;
+    for (uint32_t c = b; c < b + 3; ++c) {
+      const glm::dvec3 bitangent =
+          glm::cross(glm::dvec3(m.corner_normal[c]), glm::dvec3(glm::vec3(t[c]))) * double(t[c].w);
+      EXPECT_GT(glm::dot(bitangent, -dp_dv), 0.0) << "corner " << c;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, m.corner_count());
 }
 
 TEST(MeshTangents, UnitAndOrthogonalToTheNormal) {
@@ -111,39 +153,9 @@ TEST(MeshTangents, RequiresNormalsAndUVs) {
   EXPECT_THROW(kiln::mikktspace_tangents(m), std::invalid_argument);
 }
 
-// Runs the reference on m's triangles (unindexed, as glTF would carry them).
-std::vector<glm::vec4> reference_tangents(const Mesh& m, const std::string& name) {
-  kiln::test::TempDir dir;
-  nlohmann::json in{{"position", nlohmann::json::array()},
-                    {"normal", nlohmann::json::array()},
-                    {"uv", nlohmann::json::array()}};
-  for (size_t c = 0; c < m.corner_count(); ++c) {
-    const glm::vec3 p = m.positions[m.corner_vertex[c]], n = m.corner_normal[c];
-    const glm::vec2 t = m.corner_uv0[c];
-    for (float x : {p.x, p.y, p.z}) in["position"].push_back(x);
-    for (float x : {n.x, n.y, n.z}) in["normal"].push_back(x);
-    for (float x : {t.x, t.y}) in["uv"].push_back(x);
-  }
-  const auto in_path = dir.path() / (name + ".json"), out_path = dir.path() / (name + ".out.json");
-  std::ofstream(in_path) << in.dump();
-  const std::string cmd = std::string("'") + KILN_NODE + "' '" + KILN_MIKKTSPACE_REFERENCE + "' '" +
-                          in_path.string() + "' '" + out_path.string() + "'";
-  if (std::system(cmd.c_str()) != 0) {
-    ADD_FAILURE() << "reference failed (npm ci --prefix tests/tools installs it): " << cmd;
-    return {};
-  }
-  const nlohmann::json out = nlohmann::json::parse(std::ifstream(out_path));
-  std::vector<glm::vec4> t;
-  const auto& a = out.at("tangent");
-  for (size_t i = 0; i + 3 < a.size(); i += 4)
-    t.emplace_back(a[i].get<float>(), a[i + 1].get<float>(), a[i + 2].get<float>(),
-                   a[i + 3].get<float>());
-  return t;
-}
-
 void expect_matches_reference(const Mesh& m, const std::string& name) {
   const std::vector<glm::vec4> mine = kiln::mikktspace_tangents(m);
-  const std::vector<glm::vec4> ref = reference_tangents(m, name);
+  const std::vector<glm::vec4> ref = kiln::test::reference_tangents(m, name);
   ASSERT_EQ(ref.size(), mine.size());
   double worst = 0.0;
   for (size_t c = 0; c < mine.size(); ++c) {

@@ -30,7 +30,7 @@ struct Golden {
 const Golden kGoldens[] = {
     {"perlin_v1", "texture.perlin", R"({"seed": 5, "octaves": 5})", ""},
     {"perlin_abs_v1", "texture.perlin", R"({"seed": 9, "mode": "abs", "frequency": 2})", ""},
-    {"blur_v1", "texture.blur", R"({"radius": [2.5, 1.0]})", "perlin_v1"},
+    {"blur_v2", "texture.blur", R"({"radius": [2.5, 1.0]})", "perlin_v1"},
     {"cells_v1", "texture.cells", R"({"points": 12, "seed": 4, "mode": "f2_f1"})", ""},
     {"bricks_v1", "texture.bricks", R"({"count_x": 3, "count_y": 6, "seed": 1})", ""},
     {"normals_v1", "texture.normals", R"({"strength": 4})", "perlin_v1"},
@@ -86,6 +86,34 @@ TEST_P(TextureGolden, MatchesTheStoredImageWithinOneStep) {
     worst = std::max(worst, std::abs(a - b));
   }
   EXPECT_LE(worst, 1) << g.name << ": largest channel difference " << worst << "/255";
+}
+
+// A golden shows one version of its op: when the op's version goes up, its
+// golden must be made again under the new name, so an output change cannot
+// keep passing against an image of the old output (nor a stale image pass
+// under a new version).
+TEST(TextureGoldenNames, SuffixIsTheOpsCurrentVersion) {
+  for (const Golden& g : kGoldens) {
+    const std::string name = g.name;
+    const size_t at = name.rfind("_v");
+    ASSERT_NE(at, std::string::npos) << name << " does not end in _v<op version>";
+    const OpSpec* spec = Registry::global().find(g.op);
+    ASSERT_NE(spec, nullptr) << g.op;
+    EXPECT_EQ(name.substr(at + 2), std::to_string(spec->version))
+        << name << " was made with another version of " << g.op << " (now version " << spec->version
+        << "): regenerate it under the new name";
+  }
+}
+
+// Every image in tests/data/golden/ belongs to a case: a golden left behind
+// by a version bump would otherwise sit there untested.
+TEST(TextureGoldenNames, EveryStoredImageIsACase) {
+  for (const fs::directory_entry& e : fs::directory_iterator(golden_path("x").parent_path())) {
+    const std::string stem = e.path().stem().string();
+    bool known = false;
+    for (const Golden& g : kGoldens) known = known || stem == g.name;
+    EXPECT_TRUE(known) << e.path() << " is no golden case's image: remove it";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Ops, TextureGolden, ::testing::ValuesIn(kGoldens),
