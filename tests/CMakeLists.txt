@@ -135,6 +135,23 @@ add_test(NAME gltf_validator_previews
   COMMAND ${KILN_NODE_EXECUTABLE} ${KILN_VALIDATE_GLTF} --no-warnings ${KILN_PREVIEWS})
 set_tests_properties(gltf_validator_previews PROPERTIES FIXTURES_REQUIRED previews TIMEOUT 300)
 
+# Tangent handedness in every preview of every variant and every pack: at each
+# corner of each triangle with a tangent, cross(N, T.xyz) * T.w points where
+# the triangle's v decreases (glTF's UV origin is the image's top left).
+# Previews are read with tinygltf and Draco's decoder rather than kiln's glTF
+# code; tangent_frames_test shows the checker catches flipped frames in each
+# form it reads.
+add_library(kiln_tangent_frames STATIC tools/tangent_frames.cpp)
+target_include_directories(kiln_tangent_frames PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(kiln_tangent_frames PUBLIC glm::glm
+  PRIVATE kiln_pack TinyGLTF::TinyGLTF draco::draco)
+add_executable(check_tangent_frames tools/check_tangent_frames.cpp)
+target_link_libraries(check_tangent_frames PRIVATE kiln_tangent_frames)
+target_link_libraries(tangent_frames_test PRIVATE kiln_tangent_frames)
+add_test(NAME tangent_frames_previews COMMAND check_tangent_frames
+  ${KILN_PREVIEWS}/plain ${KILN_PREVIEWS}/draco ${KILN_PREVIEWS}/quantized)
+set_tests_properties(tangent_frames_previews PROPERTIES FIXTURES_REQUIRED previews TIMEOUT 300)
+
 # A missing dependency stops the configure step naming the Debian package.
 add_test(NAME cmake_names_missing_debian_package
   COMMAND ${CMAKE_COMMAND} -S ${PROJECT_SOURCE_DIR} -B ${CMAKE_CURRENT_BINARY_DIR}/missing-dep-config

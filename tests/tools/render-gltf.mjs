@@ -20,6 +20,7 @@ import { existsSync, statSync } from 'node:fs';
 import { mkdir, readFile, readdir, writeFile } from 'node:fs/promises';
 import http from 'node:http';
 import path from 'node:path';
+import zlib from 'node:zlib';
 
 import { keepInside, launch, requireBrowser, threeDir } from './browser.mjs';
 
@@ -30,6 +31,15 @@ const WIDTH = 320;
 const HEIGHT = 240;
 // A preview that covers less than this share of the picture is taken as blank.
 const MIN_COVERAGE = 0.01;
+
+const MIN_LIT_MARGIN = 10;
+const MIN_BASE_COLOR_PIXELS = 200;
+const BASE_COLOR_FLOOR = 0.02;
+const BASE_COLOR_TOLERANCE = 0.15;
+const MIN_TEXTURE_SPREAD = 0.05;
+const MIN_SPREAD_SHARE = 0.3;
+const VARIANT_PIXEL_LEVELS = 16;
+const MAX_VARIANT_DIFFERING_SHARE = 0.01;
 
 function usage() {
   return [
@@ -87,7 +97,12 @@ async function collectTargets(reportPath) {
     if (!e.bounds) continue;
     for (const f of e.files ?? []) {
       if (!isGltf(f.path)) continue;
-      targets.push({ file: resolveOutput(f.path, reportPath), bounds: e.bounds, what: `export ${e.name}` });
+      targets.push({
+        file: resolveOutput(f.path, reportPath),
+        bounds: e.bounds,
+        what: `export ${e.name}`,
+        key: `${e.project ?? '?'}/${e.name}`,
+      });
     }
   }
   for (const p of report.projects ?? []) {
@@ -96,9 +111,164 @@ async function collectTargets(reportPath) {
       file: resolveOutput(p.scene.path, reportPath),
       bounds: p.scene.bounds,
       what: `scene of ${p.name ?? p.project ?? '?'}`,
+      key: `${p.name ?? p.project ?? '?'}/ (scene)`,
     });
   }
   return targets;
+}
+
+// --- Base colour textures, read from the file by the test itself rather
+// than through the browser, so that an image the page decodes wrongly (or
+// not at all) cannot also set the expectation.
+
+// Decodes a non-interlaced PNG of 8 or 16 bits per channel (grey, grey and
+// alpha, RGB, RGBA, or a palette) into RGBA bytes: what kiln writes and more.
+function decodePng(buf) {
+  const sig = Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]);
+  if (buf.length < 8 || !buf.subarray(0, 8).equals(sig)) throw new Error('not a PNG image');
+  let ihdr = null;
+  let palette = null;
+  let trns = null;
+  const idat = [];
+  for (let at = 8; at + 12 <= buf.length;) {
+    const len = buf.readUInt32BE(at);
+    const type = buf.toString('latin1', at + 4, at + 8);
+    const data = buf.subarray(at + 8, at + 8 + len);
+    if (type === 'IHDR') ihdr = data;
+    else if (type === 'PLTE') palette = data;
+    else if (type === 'tRNS') trns = data;
+    else if (type === 'IDAT') idat.push(data);
+    else if (type === 'IEND') break;
+    at += 12 + len;
+  }
+  if (!ihdr) throw new Error('PNG without IHDR');
+  const width = ihdr.readUInt32BE(0), height = ihdr.readUInt32BE(4);
+  const depth = ihdr[8], colorType = ihdr[9], interlace = ihdr[12];
+  const channels = { 0: 1, 2: 3, 3: 1, 4: 2, 6: 4 }[colorType];
+  if (!channels || interlace !== 0 || !(depth === 8 || depth === 16 || (colorType === 3 && depth <= 8))) {
+    throw new Error(`PNG of colour type ${colorType}, ${depth} bits${interlace ? ', interlaced' : ''} is not supported`);
+  }
+  const bitsPerPixel = channels * depth;
+  const bpp = Math.max(1, bitsPerPixel >> 3);
+  const stride = Math.ceil((width * bitsPerPixel) / 8);
+  const raw = zlib.inflateSync(Buffer.concat(idat));
+  if (raw.length < height * (stride + 1)) throw new Error('PNG image data is short');
+  const rows = Buffer.alloc(height * stride);
+  for (let y = 0; y < height; y++) {
+    const filter = raw[y * (stride + 1)];
+    const src = raw.subarray(y * (stride + 1) + 1, (y + 1) * (stride + 1));
+    const row = rows.subarray(y * stride, (y + 1) * stride);
+    const up = y ? rows.subarray((y - 1) * stride, y * stride) : null;
+    for (let x = 0; x < stride; x++) {
+      const a = x >= bpp ? row[x - bpp] : 0;
+      const b = up ? up[x] : 0;
+      const c = up && x >= bpp ? up[x - bpp] : 0;
+      let v = src[x];
+      if (filter === 1) v += a;
+      else if (filter === 2) v += b;
+      else if (filter === 3) v += (a + b) >> 1;
+      else if (filter === 4) {
+        const p = a + b - c, pa = Math.abs(p - a), pb = Math.abs(p - b), pc = Math.abs(p - c);
+        v += pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+      } else if (filter !== 0) throw new Error(`PNG row filter ${filter} is not valid`);
+      row[x] = v & 0xff;
+    }
+  }
+  const out = Buffer.alloc(width * height * 4);
+  const sample = (y, i) => {
+    if (depth === 16) return rows[y * stride + i * 2];
+    if (depth === 8) return rows[y * stride + i];
+    const bit = i * depth;
+    return (rows[y * stride + (bit >> 3)] >> (8 - depth - (bit & 7))) & ((1 << depth) - 1);
+  };
+  for (let y = 0; y < height; y++) {
+    for (let x = 0; x < width; x++) {
+      const o = (y * width + x) * 4;
+      const s = (k) => sample(y, x * channels + k);
+      if (colorType === 3) {
+        const i = s(0);
+        for (let k = 0; k < 3; k++) out[o + k] = palette?.[i * 3 + k] ?? 0;
+        out[o + 3] = trns && i < trns.length ? trns[i] : 255;
+      } else if (channels <= 2) {
+        out[o] = out[o + 1] = out[o + 2] = s(0);
+        out[o + 3] = channels === 2 ? s(1) : 255;
+      } else {
+        for (let k = 0; k < 3; k++) out[o + k] = s(k);
+        out[o + 3] = channels === 4 ? s(3) : 255;
+      }
+    }
+  }
+  return { width, height, rgba: out };
+}
+
+const SRGB_TO_LINEAR = Float64Array.from({ length: 256 }, (_, i) => {
+  const c = i / 255;
+  return c <= 0.04045 ? c / 12.92 : Math.pow((c + 0.055) / 1.055, 2.4);
+});
+
+// Mean linear RGB of a base colour texture (sRGB-encoded, as glTF says) and
+// the spread of its linear luminance (standard deviation over mean).
+function textureStats({ rgba }) {
+  const sum = [0, 0, 0];
+  let lum = 0, lum2 = 0;
+  const n = rgba.length / 4;
+  for (let i = 0; i < rgba.length; i += 4) {
+    const c = [SRGB_TO_LINEAR[rgba[i]], SRGB_TO_LINEAR[rgba[i + 1]], SRGB_TO_LINEAR[rgba[i + 2]]];
+    for (let k = 0; k < 3; k++) sum[k] += c[k];
+    const l = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+    lum += l;
+    lum2 += l * l;
+  }
+  const mean = lum / n;
+  return { mean: sum.map((v) => v / n), spread: mean > 0 ? Math.sqrt(Math.max(lum2 / n - mean * mean, 0)) / mean : 0 };
+}
+
+function parseGltfFile(bytes, file) {
+  if (/\.gltf$/i.test(file)) return { json: JSON.parse(bytes.toString('utf8')), bin: null };
+  let json = null;
+  let bin = null;
+  for (let at = 12; at + 8 <= bytes.length;) {
+    const len = bytes.readUInt32LE(at);
+    const type = bytes.readUInt32LE(at + 4);
+    if (type === 0x4e4f534a) json = JSON.parse(bytes.toString('utf8', at + 8, at + 8 + len));
+    else if (type === 0x004e4942) bin = bytes.subarray(at + 8, at + 8 + len);
+    at += 8 + len;
+  }
+  if (!json) throw new Error('GLB without a JSON chunk');
+  return { json, bin };
+}
+
+async function imageBytes(doc, image, file) {
+  if (image.bufferView !== undefined) {
+    const v = doc.json.bufferViews[image.bufferView];
+    const buffer = doc.json.buffers?.[v.buffer];
+    let data = doc.bin;
+    if (buffer?.uri !== undefined) data = await uriBytes(buffer.uri, file);
+    if (!data) throw new Error(`buffer ${v.buffer} has no data`);
+    return data.subarray(v.byteOffset ?? 0, (v.byteOffset ?? 0) + v.byteLength);
+  }
+  return uriBytes(image.uri, file);
+}
+
+async function uriBytes(uri, file) {
+  const m = /^data:[^,]*;base64,(.*)$/s.exec(uri);
+  if (m) return Buffer.from(m[1], 'base64');
+  return readFile(path.join(path.dirname(file), decodeURIComponent(uri)));
+}
+
+// glTF material index -> statistics of its base colour texture, for every
+// material that has one.
+async function baseColorTextures(file) {
+  const doc = parseGltfFile(await readFile(file), file);
+  const found = {};
+  for (const [i, m] of (doc.json.materials ?? []).entries()) {
+    const t = m.pbrMetallicRoughness?.baseColorTexture;
+    if (!t) continue;
+    const image = doc.json.images?.[doc.json.textures?.[t.index]?.source];
+    if (!image) throw new Error(`material ${m.name ?? i}: base colour texture ${t.index} has no image`);
+    found[i] = textureStats(decodePng(await imageBytes(doc, image, file)));
+  }
+  return found;
 }
 
 const CONTENT_TYPES = {
@@ -175,8 +345,191 @@ function counts(root) {
   return { triangles, lines, points };
 }
 
-window.kilnRender = async (url) => {
+// Decodes the sRGB bytes the canvas holds (outputColorSpace is sRGB) to linear.
+const LINEAR = Float64Array.from({ length: 256 }, (_, i) => {
+  const c = i / 255;
+  return c <= 0.04045 ? c / 12.92 : Math.pow((c + 0.055) / 1.055, 2.4);
+});
+
+function materialOf(o) {
+  return Array.isArray(o.material) ? o.material[0] : o.material;
+}
+
+// Which object each pixel shows: every mesh drawn flat in its id (1..255; 0
+// is the background) as linear red, so that the byte read back is the id.
+// The id materials are kept for the page's life: they share one shader,
+// compiled once rather than per file.
+const idMaterials = new Map();
+function idMaterial(id, side) {
+  const key = id * 4 + side;
+  if (!idMaterials.has(key)) {
+    const mat = new THREE.MeshBasicMaterial({ side });
+    mat.color.setRGB(id / 255, 0, 0, THREE.LinearSRGBColorSpace);
+    idMaterials.set(key, mat);
+  }
+  return idMaterials.get(key);
+}
+
+function idPass(scene, camera, meshes, idOf) {
+  const saved = meshes.map((m) => m.material);
+  meshes.forEach((m) => (m.material = idMaterial(idOf(m), materialOf(m).side)));
+  const space = renderer.outputColorSpace;
+  renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
+  renderer.render(scene, camera);
+  renderer.outputColorSpace = space;
+  meshes.forEach((m, i) => (m.material = saved[i]));
+  const px = pixels();
+  const ids = new Uint8Array(W * H);
+  for (let i = 0; i < ids.length; i++) ids[i] = px[i * 4];
+  return ids;
+}
+
+// The appearance probes render the meshes alone (no lines or points) against
+// black under lights of their own, from the main render's camera.
+function probeScene(model) {
+  const scene = new THREE.Scene();
+  scene.background = new THREE.Color(0x000000);
+  scene.add(model);
+  const meshes = [];
+  model.traverse((o) => {
+    if (o.isMesh) meshes.push(o);
+    else if (o.isLine || o.isPoints) o.visible = false;
+  });
+  return { scene, meshes };
+}
+
+// The side of the model the light hits is brighter than the side facing
+// away from it: the same view, lit only by a sun behind the camera, then only
+// by a sun behind the model. Mean sRGB brightness (0..255) over the meshes.
+function litSides(scene, meshes, camera, center, dist) {
+  const ids = idPass(scene, camera, meshes, () => 1);
+  const sun = new THREE.DirectionalLight(0xffffff, 3);
+  sun.target.position.copy(center);
+  scene.add(sun, sun.target);
+  const toward = camera.position.clone().sub(center).normalize().multiplyScalar(dist);
+  const mean = (sign) => {
+    sun.position.copy(center).addScaledVector(toward, sign);
+    renderer.render(scene, camera);
+    const px = pixels();
+    let sum = 0, n = 0;
+    for (let i = 0; i < ids.length; i++) {
+      if (!ids[i]) continue;
+      sum += (px[i * 4] + px[i * 4 + 1] + px[i * 4 + 2]) / 3;
+      n++;
+    }
+    return n ? sum / n : NaN;
+  };
+  const result = { pixels: ids.reduce((n, v) => n + (v ? 1 : 0), 0), lit: mean(1), away: mean(-1) };
+  scene.remove(sun, sun.target);
+  sun.dispose();
+  return result;
+}
+
+// The base colour as drawn: each opaque, lit, textured material's surface
+// under white ambient light alone (irradiance the same from every side, so
+// the shading is the same on every pixel), against the same meshes with that
+// material's texture replaced by its mean colour (baseColors: glTF material
+// index -> linear RGB mean of its base colour texture, decoded by the test
+// itself). Both with the emissive and occlusion terms off, which would
+// otherwise add to or scale the base colour. Seen from the main view and
+// from the opposite side, so that most of a closed surface counts.
+function baseColorProbe(scene, meshes, camera, center, dist, baseColors) {
+  const index = (m) => parser.associations.get(materialOf(m))?.materials;
+  const probed = [];
+  for (const m of meshes) {
+    const mat = materialOf(m);
+    const i = index(m);
+    if (!mat.isMeshStandardMaterial || !mat.map || mat.transparent || mat.alphaTest > 0) continue;
+    if (baseColors[i] === undefined || probed.includes(i) || probed.length >= 254) continue;
+    probed.push(i);
+  }
+  if (probed.length === 0) return [];
+  const idOf = (m) => {
+    const k = probed.indexOf(index(m));
+    return k < 0 ? 255 : k + 1;
+  };
+  const loaded = meshes.map((m) => m.material);
+  const seen = new Set();
+  for (const m of meshes) {
+    for (const mat of [m.material].flat()) {
+      if (seen.has(mat)) continue;
+      seen.add(mat);
+      if (mat.emissive) mat.emissive.setRGB(0, 0, 0);
+      if ('emissiveMap' in mat) mat.emissiveMap = null;
+      if ('aoMap' in mat) mat.aoMap = null;
+      mat.needsUpdate = true;
+    }
+  }
+  const flat = new Map();
+  const flattened = meshes.map((m) => {
+    if (idOf(m) === 255) return m.material;
+    const mat = materialOf(m);
+    if (!flat.has(mat)) {
+      const f = mat.clone();
+      f.map = null;
+      const [r, g, b] = baseColors[index(m)];
+      f.color.multiply(new THREE.Color().setRGB(r, g, b, THREE.LinearSRGBColorSpace));
+      f.needsUpdate = true;
+      flat.set(mat, f);
+    }
+    return flat.get(mat);
+  });
+  const ambient = new THREE.AmbientLight(0xffffff, 1);
+  scene.add(ambient);
+  const zero = () => ({ n: 0, rgb: [0, 0, 0], lum: 0, lum2: 0 });
+  const stats = probed.map(() => ({ drawn: zero(), flat: zero() }));
+  const accumulate = (ids, key) => {
+    const px = pixels();
+    for (let p = 0; p < ids.length; p++) {
+      const k = ids[p] - 1;
+      if (k < 0 || k >= probed.length) continue;
+      const s = stats[k][key];
+      const c = [LINEAR[px[p * 4]], LINEAR[px[p * 4 + 1]], LINEAR[px[p * 4 + 2]]];
+      const l = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+      s.n++;
+      for (let j = 0; j < 3; j++) s.rgb[j] += c[j];
+      s.lum += l;
+      s.lum2 += l * l;
+    }
+  };
+  const offset = camera.position.clone().sub(center);
+  for (const side of [1, -1]) {
+    const view = camera.clone();
+    view.position.copy(center).addScaledVector(offset, side);
+    view.lookAt(center);
+    const ids = idPass(scene, view, meshes, idOf);
+    meshes.forEach((m, i) => (m.material = loaded[i]));
+    renderer.render(scene, view);
+    accumulate(ids, 'drawn');
+    meshes.forEach((m, i) => (m.material = flattened[i]));
+    renderer.render(scene, view);
+    accumulate(ids, 'flat');
+  }
+  meshes.forEach((m, i) => (m.material = loaded[i]));
+  scene.remove(ambient);
+  for (const f of flat.values()) f.dispose();
+  const summary = (s) => {
+    const mean = s.lum / Math.max(s.n, 1);
+    const sd = Math.sqrt(Math.max(s.lum2 / Math.max(s.n, 1) - mean * mean, 0));
+    return { rgb: s.rgb.map((v) => v / Math.max(s.n, 1)), spread: mean > 0 ? sd / mean : 0 };
+  };
+  return probed.map((i, k) => ({
+    material: i,
+    name: parser.json.materials?.[i]?.name ?? String(i),
+    pixels: stats[k].drawn.n,
+    drawn: summary(stats[k].drawn),
+    flat: summary(stats[k].flat),
+  }));
+}
+
+let parser = null;
+
+// Loads one file, renders it and describes it. bounds (the report's) frame
+// the camera, so that every variant of an export is seen from the same
+// place; baseColors as for baseColorProbe.
+window.kilnRender = async (url, bounds, baseColors) => {
   const gltf = await loader.loadAsync(url);
+  parser = gltf.parser;
   const scene = new THREE.Scene();
   scene.background = new THREE.Color(0x808080);
   const camera = new THREE.PerspectiveCamera(40, W / H, 0.01, 1000);
@@ -192,11 +545,13 @@ window.kilnRender = async (url) => {
   scene.add(model);
   scene.updateMatrixWorld(true);
   const box = new THREE.Box3().setFromObject(model, true);
+  const frame = bounds ? new THREE.Box3(new THREE.Vector3(...bounds.min), new THREE.Vector3(...bounds.max)) : box;
 
-  if (!box.isEmpty()) {
-    const center = box.getCenter(new THREE.Vector3());
-    const radius = Math.max(box.getSize(new THREE.Vector3()).length() / 2, 1e-6);
-    const dist = radius / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2)) * 1.1;
+  let center = null, dist = 0;
+  if (!frame.isEmpty()) {
+    center = frame.getCenter(new THREE.Vector3());
+    const radius = Math.max(frame.getSize(new THREE.Vector3()).length() / 2, 1e-6);
+    dist = radius / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2)) * 1.1;
     camera.position.copy(center).add(new THREE.Vector3(1, 0.8, 1.2).normalize().multiplyScalar(dist));
     camera.near = Math.max(dist - radius * 2, dist * 1e-3);
     camera.far = dist + radius * 2;
@@ -211,12 +566,23 @@ window.kilnRender = async (url) => {
     if (Math.abs(drawn[i] - empty[i]) > 2 || Math.abs(drawn[i + 1] - empty[i + 1]) > 2 ||
         Math.abs(drawn[i + 2] - empty[i + 2]) > 2) covered++;
   }
+  let rgba = '';
+  for (let i = 0; i < drawn.length; i += 0x8000) rgba += String.fromCharCode(...drawn.subarray(i, i + 0x8000));
   const result = {
     box: box.isEmpty() ? null : { min: box.min.toArray(), max: box.max.toArray() },
     ...counts(model),
     coverage: covered / (W * H),
+    extensions: parser.json.extensionsUsed ?? [],
     png: canvas.toDataURL('image/png'),
+    rgba: btoa(rgba),
   };
+  if (center) {
+    const probe = probeScene(model);
+    if (probe.meshes.length) {
+      result.sides = litSides(probe.scene, probe.meshes, camera, center, dist);
+      result.baseColors = baseColorProbe(probe.scene, probe.meshes, camera, center, dist, baseColors ?? {});
+    }
+  }
   model.traverse((o) => {
     o.geometry?.dispose();
     for (const m of [o.material ?? []].flat()) {
@@ -224,6 +590,7 @@ window.kilnRender = async (url) => {
       m.dispose();
     }
   });
+  parser = null;
   return result;
 };
 window.kilnReady = true;
@@ -286,6 +653,111 @@ function checkBounds(got, want) {
     }
   }
   return null;
+}
+
+function fmtRgb(v) {
+  return `(${v.map((x) => x.toFixed(3)).join(', ')})`;
+}
+
+// The side of the model a light hits must be clearly brighter than the same
+// view lit from behind the model.
+function checkSides(sides) {
+  if (!sides || !sides.pixels) return { summary: '' };
+  const margin = sides.lit - sides.away;
+  const summary = `, lit side ${sides.lit.toFixed(1)} vs away ${sides.away.toFixed(1)}`;
+  if (margin >= MIN_LIT_MARGIN) return { summary };
+  return {
+    summary,
+    problem: `the side facing the light is not brighter than the side facing away: mean ${sides.lit.toFixed(1)} ` +
+      `against ${sides.away.toFixed(1)} (need ${MIN_LIT_MARGIN} more; normals reversed or lighting broken?)`,
+  };
+}
+
+// Each textured material's surface must show the base colour factor times
+// its texture's mean, as the same surface does in that flat colour, and vary
+// about as much as the texture does.
+function checkBaseColors(probes, textures) {
+  const problems = [];
+  const parts = [];
+  for (const p of probes) {
+    const tex = textures[p.material];
+    if (!tex) continue;
+    if (p.pixels < MIN_BASE_COLOR_PIXELS) {
+      parts.push(`${p.name} too small to judge (${p.pixels} pixels)`);
+      continue;
+    }
+    const off = p.drawn.rgb.map((v, k) => Math.abs(v - p.flat.rgb[k]) / Math.max(p.flat.rgb[k], BASE_COLOR_FLOOR));
+    const worst = Math.max(...off);
+    parts.push(`${p.name} ${fmtRgb(p.drawn.rgb)} vs ${fmtRgb(p.flat.rgb)} (${(worst * 100).toFixed(1)}% off), ` +
+      `spread ${p.drawn.spread.toFixed(3)} vs texture ${tex.spread.toFixed(3)}`);
+    if (!(worst <= BASE_COLOR_TOLERANCE)) {
+      problems.push(`material ${p.name}: the surface's mean colour ${fmtRgb(p.drawn.rgb)} (linear) is ` +
+        `${(worst * 100).toFixed(1)}% off the base colour factor times the texture's mean, ${fmtRgb(p.flat.rgb)} ` +
+        `as drawn in that flat colour (at most ${BASE_COLOR_TOLERANCE * 100}%; texture missing, black or in the wrong colour space?)`);
+    }
+    if (tex.spread >= MIN_TEXTURE_SPREAD && !(p.drawn.spread >= MIN_SPREAD_SHARE * tex.spread)) {
+      problems.push(`material ${p.name}: the surface hardly varies (spread ${p.drawn.spread.toFixed(3)}) though its ` +
+        `texture does (${tex.spread.toFixed(3)}; need ${MIN_SPREAD_SHARE} of it): sampled at one texel?`);
+    }
+  }
+  return { problems, summary: parts.length ? `, base colour: ${parts.join('; ')}` : '' };
+}
+
+// The preview forms kiln writes, told apart by the extensions they use.
+function variantOf(extensions) {
+  const draco = extensions.includes('KHR_draco_mesh_compression');
+  const quantized = extensions.includes('KHR_mesh_quantization');
+  if (draco && quantized) return 'draco+quantized';
+  return draco ? 'draco' : quantized ? 'quantized' : 'plain';
+}
+
+function pictureDifference(a, b) {
+  let differing = 0;
+  let sum = 0;
+  for (let i = 0; i < a.length; i += 4) {
+    let worst = 0;
+    for (let c = 0; c < 3; c++) {
+      const d = Math.abs(a[i + c] - b[i + c]);
+      worst = Math.max(worst, d);
+      sum += d;
+    }
+    if (worst > VARIANT_PIXEL_LEVELS) differing++;
+  }
+  return { share: differing / (a.length / 4), mean: sum / (a.length * 0.75) };
+}
+
+// Every export (and scene) baked plain, with Draco and quantised must look
+// the same in each: each picture against the plain .glb's (the .gltf form
+// too). Returns the number of failures.
+function compareVariants(pictures) {
+  const groups = new Map();
+  for (const p of pictures) {
+    if (!groups.has(p.target.key)) groups.set(p.target.key, []);
+    groups.get(p.target.key).push(p);
+  }
+  let failures = 0;
+  let compared = 0;
+  for (const [key, group] of groups) {
+    const has = (v) => group.some((p) => p.variant === v);
+    if (!has('plain') || !has('draco') || !has('quantized')) continue;
+    const ref = group.find((p) => p.variant === 'plain' && /\.glb$/i.test(p.target.file)) ??
+      group.find((p) => p.variant === 'plain');
+    for (const p of group) {
+      if (p === ref) continue;
+      compared++;
+      const d = pictureDifference(ref.rgba, p.rgba);
+      const what = `${key}: ${p.png} against ${ref.png}: ${(d.share * 100).toFixed(2)}% of pixels differ by more than ` +
+        `${VARIANT_PIXEL_LEVELS} levels (at most ${MAX_VARIANT_DIFFERING_SHARE * 100}%), mean difference ${d.mean.toFixed(2)}`;
+      if (d.share <= MAX_VARIANT_DIFFERING_SHARE) {
+        console.log(`ok   same picture ${what}`);
+      } else {
+        failures++;
+        console.log(`fail same picture ${what}`);
+      }
+    }
+  }
+  console.log(`render-gltf: ${compared} pictures of Draco, quantised and .gltf previews compared with the plain .glb's`);
+  return failures;
 }
 
 // Pictures are named after the file's path below the folder all targets
@@ -356,15 +828,21 @@ async function main() {
       return p;
     };
     const names = pngNames(targets.map((t) => t.file));
+    const pictures = [];
     for (const [n, t] of targets.entries()) {
       problems = [];
       const before = outside.length;
       let result = null;
+      let textures = {};
       try {
         if (!existsSync(t.file)) throw new Error('file not found');
+        textures = await baseColorTextures(t.file);
         page ??= await openPage();
         const url = `/files/${dirs.indexOf(path.dirname(t.file))}/${encodeURIComponent(path.basename(t.file))}`;
-        result = await page.evaluate((u) => window.kilnRender(u), url);
+        const means = Object.fromEntries(Object.entries(textures).map(([i, x]) => [i, x.mean]));
+        const t0 = Date.now();
+        result = await page.evaluate(([u, b, m]) => window.kilnRender(u, b, m), [url, t.bounds, means]);
+        console.log("TIME", Date.now() - t0, t.file);
       } catch (err) {
         problems.push(`load failed: ${err.message.split('\n')[0]}`);
       }
@@ -378,7 +856,13 @@ async function main() {
         if (result.coverage < MIN_COVERAGE) {
           problems.push(`blank picture: ${(result.coverage * 100).toFixed(2)}% of pixels drawn (need ${MIN_COVERAGE * 100}%)`);
         }
-        summary = `${result.triangles} triangles, ${result.lines} lines, ${(result.coverage * 100).toFixed(1)}% drawn -> ${png}`;
+        const lit = checkSides(result.sides);
+        if (lit.problem) problems.push(lit.problem);
+        const colours = checkBaseColors(result.baseColors ?? [], textures);
+        problems.push(...colours.problems);
+        summary = `${result.triangles} triangles, ${result.lines} lines, ${(result.coverage * 100).toFixed(1)}% drawn` +
+          `${lit.summary}${colours.summary} -> ${png}`;
+        pictures.push({ target: t, png, variant: variantOf(result.extensions), rgba: Buffer.from(result.rgba, 'base64') });
       }
       // Closing the page aborts whatever the network layer still holds, such
       // as a response the page has read but not yet reported finished: only
@@ -395,6 +879,7 @@ async function main() {
         console.log(`ok   ${t.file} (${t.what}): ${summary}`);
       }
     }
+    failures += compareVariants(pictures);
   } finally {
     await browser?.close();
     server.close();
