@@ -225,9 +225,12 @@ class Generator {
     return true;
   }
 
+  // Only triangles with usable UV derivatives start groups, as in the
+  // reference: one without them would give its neighbours a made-up
+  // orientation. It joins a group that reaches it, or none.
   void build_groups() {
     for (uint32_t ti = 0; ti < tris_.size(); ++ti) {
-      if (tris_[ti].degenerate) continue;
+      if (tris_[ti].degenerate || tris_[ti].any) continue;
       for (size_t i = 0; i < 3; ++i) {
         if (tris_[ti].group[i] != kInvalid) continue;
         const uint32_t g = uint32_t(groups_.size());
@@ -271,6 +274,7 @@ class Generator {
       if (t.degenerate) continue;
       for (size_t i = 0; i < 3; ++i) {
         const uint32_t c = t.corner[i], g = t.group[i];
+        if (g == kInvalid) continue;  // a triangle without UV derivatives no group reached
         if (group_of[c] == kInvalid) {
           group_of[c] = g;
           tangent[c] = group_t[g];
@@ -283,8 +287,9 @@ class Generator {
         }
       }
     }
-    // Corners only on degenerate triangles: another corner on their welded
-    // vertex, else a fallback.
+    // Corners no group reached (of degenerate triangles, or of triangles
+    // without UV derivatives next to none with them): another corner on
+    // their welded vertex, else a fallback.
     std::vector<uint32_t> donor(nc, kInvalid);
     for (uint32_t c = 0; c < nc; ++c)
       if (group_of[c] != kInvalid && donor[welded_[c]] == kInvalid) donor[welded_[c]] = c;

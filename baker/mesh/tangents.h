@@ -22,9 +22,12 @@
 // A quad corner in two groups gets their normalised mean. Computed in double
 // rather than the reference's float; the reference's angular subgroup split
 // is skipped (its default threshold of 180 degrees only splits exactly
-// opposite tangents). Corners of degenerate triangles take the tangent of
+// opposite tangents). Only triangles with UV derivatives start groups, as in
+// the reference. Corners no group reaches (degenerate triangles, and
+// triangles without UV derivatives that no group reaches) take the tangent of
 // another corner with the same welded vertex, else any unit vector
-// orthogonal to their normal, w = +1.
+// orthogonal to their normal, w = +1 (the reference leaves the latter at
+// (1, 0, 0), w = -1, whatever the normal).
 #pragma once
 
 #include <vector>

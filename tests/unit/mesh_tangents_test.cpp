@@ -13,6 +13,7 @@
 #include "baker/mesh/primitives.h"
 #include "baker/mesh/tangents.h"
 #include "support/mikktspace_reference.h"
+#include "support/op_harness.h"
 
 namespace {
 
@@ -153,28 +154,74 @@ TEST(MeshTangents, RequiresNormalsAndUVs) {
   EXPECT_THROW(kiln::mikktspace_tangents(m), std::invalid_argument);
 }
 
-void expect_matches_reference(const Mesh& m, const std::string& name) {
+// Compares with the reference at every corner of every triangle that has UV
+// area; returns how many corners were compared. On a triangle without UV
+// area the tangent means nothing, and the two differ by design there: kiln
+// gives a corner no group reached the tangent of another corner on its
+// vertex, the reference leaves it at (1, 0, 0), w = -1.
+size_t expect_matches_reference(const Mesh& m, const std::string& name) {
   const std::vector<glm::vec4> mine = kiln::mikktspace_tangents(m);
   const std::vector<glm::vec4> ref = kiln::test::reference_tangents(m, name);
-  ASSERT_EQ(ref.size(), mine.size());
+  EXPECT_EQ(ref.size(), mine.size());
+  if (ref.size() != mine.size()) return 0;
   double worst = 0.0;
-  for (size_t c = 0; c < mine.size(); ++c) {
-    const double cosine =
-        glm::dot(glm::normalize(glm::dvec3(mine[c])), glm::normalize(glm::dvec3(ref[c])));
-    const double degrees = std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / std::numbers::pi;
-    worst = std::max(worst, degrees);
-    EXPECT_LT(degrees, 0.1) << name << " corner " << c;
-    EXPECT_EQ(mine[c].w, ref[c].w) << name << " corner " << c;
+  size_t compared = 0;
+  for (size_t f = 0; f < m.face_count(); ++f) {
+    const uint32_t b = m.face_begin[f];
+    const glm::dvec2 t0(m.corner_uv0[b]), e1 = glm::dvec2(m.corner_uv0[b + 1]) - t0,
+                                          e2 = glm::dvec2(m.corner_uv0[b + 2]) - t0;
+    if (!(std::abs(e1.x * e2.y - e1.y * e2.x) > 1e-12)) continue;
+    for (uint32_t c = b; c < b + 3; ++c) {
+      const double cosine =
+          glm::dot(glm::normalize(glm::dvec3(mine[c])), glm::normalize(glm::dvec3(ref[c])));
+      const double degrees = std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / std::numbers::pi;
+      worst = std::max(worst, degrees);
+      EXPECT_LT(degrees, 0.1) << name << " corner " << c;
+      EXPECT_EQ(mine[c].w, ref[c].w) << name << " corner " << c;
+      ++compared;
+    }
   }
   ::testing::Test::RecordProperty(name + "_worst_degrees", std::to_string(worst));
+  return compared;
 }
 
 TEST(MeshTangents, MatchesReferenceOnATriangulatedSphere) {
-  expect_matches_reference(triangulated(kiln::make_sphere(1.0f, 24, 12)), "sphere");
+  const Mesh m = triangulated(kiln::make_sphere(1.0f, 24, 12));
+  EXPECT_EQ(expect_matches_reference(m, "sphere"), m.corner_count());
 }
 
 TEST(MeshTangents, MatchesReferenceOnATwistedMirroredSheet) {
-  expect_matches_reference(triangulated(twisted_sheet()), "twisted");
+  const Mesh m = triangulated(twisted_sheet());
+  EXPECT_EQ(expect_matches_reference(m, "twisted"), m.corner_count());
+}
+
+// A mesh built the way the sample projects build one: a cylinder hollowed by
+// an extrude (faces of no UV area on the inset walls), creased, subdivided
+// and twisted. Triangles without UV derivatives must not start groups of
+// their own, or they hand their neighbours a made-up frame.
+kiln::Mesh hollow_vase() {
+  using kiln::test::run_op;
+  auto mesh_of = [](const kiln::Value& v) { return std::get<std::shared_ptr<Mesh>>(v); };
+  auto step = [&](const char* op, const nlohmann::json& params, const kiln::Value& in) {
+    kiln::test::TestInputs inputs;
+    inputs.add("in", in);
+    return run_op(op, params, inputs);
+  };
+  kiln::test::TestInputs none;
+  kiln::Value v = run_op("mesh.cylinder",
+                         {{"radius", 0.22}, {"height", 0.8}, {"facets", 12}, {"slices", 4}}, none);
+  v = step("mesh.select", {{"mode", "normal"}, {"direction", {0, 1, 0}}, {"angle", 10}}, v);
+  v = step("mesh.extrude", {{"inset", 0.2}, {"distance", -0.65}}, v);
+  v = step("mesh.crease", {{"weight", 2}}, v);
+  v = step("mesh.subdivide", {{"levels", 2}}, v);
+  v = step("mesh.twist", {{"degrees_per_unit", 45}}, v);
+  return *mesh_of(v);
+}
+
+TEST(MeshTangents, MatchesReferenceOnAHollowedSubdividedVase) {
+  const Mesh m = triangulated(hollow_vase());
+  // The extrude's inset walls are a band of no UV area.
+  EXPECT_GT(expect_matches_reference(m, "vase"), m.corner_count() * 3 / 4);
 }
 
 }  // namespace
