@@ -161,11 +161,14 @@ set_tests_properties(cmake_names_missing_debian_package PROPERTIES
 
 # Browser tests: headless Chromium (Debian's, through playwright-core) renders
 # every glTF preview that the `previews` fixture bakes, in each variant, and
-# checks it loads, draws and has the reported bounds; then drives `kiln view`
-# on a plain and a Draco folder of them. Pictures and screenshots are left in
-# previews-rendered/. Both scripts exit 3 naming what to install when
-# Chromium, playwright-core (tests/tools) or three (baker/cli/viewer) is
-# missing. The fixture's folders are found when the test runs.
+# checks it loads, draws and has the reported bounds, that the plain .glb
+# ones are lit on the side facing the light and show their base colour
+# textures' colours, and that the variants of an export look the same; then
+# drives `kiln view` on a plain and a Draco folder of them. Pictures and
+# screenshots are left in previews-rendered/. The browser scripts exit 3
+# naming what to install when Chromium, playwright-core (tests/tools) or three
+# (baker/cli/viewer) is missing. The fixture's folders are found when the test
+# runs.
 set(KILN_PREVIEWS ${CMAKE_CURRENT_BINARY_DIR}/previews)
 set(KILN_PREVIEWS_RENDERED ${CMAKE_CURRENT_BINARY_DIR}/previews-rendered)
 add_test(NAME browser_render_previews
@@ -178,3 +181,19 @@ add_test(NAME browser_kiln_view
     --out ${KILN_PREVIEWS_RENDERED}/kiln-view)
 set_tests_properties(browser_render_previews browser_kiln_view PROPERTIES
   FIXTURES_REQUIRED previews TIMEOUT 300 RUN_SERIAL TRUE)
+
+# Normal maps light the right way: kiln bakes a quad whose normal map (its own
+# texture.normals) is one horizontal ridge, with tangents (fixture
+# `normal_map_lighting`, no cache so every run bakes); three.js must show the
+# ridge's upper slope brighter under a light from above, and the same picture
+# when the TANGENT attribute is dropped and it derives the frame itself.
+set(KILN_NORMAL_MAP_LIGHTING ${CMAKE_CURRENT_BINARY_DIR}/normal-map-lighting)
+add_test(NAME normal_map_lighting_bake
+  COMMAND $<TARGET_FILE:kiln> bake ${CMAKE_CURRENT_SOURCE_DIR}/data/projects/normal-map-lighting.kiln.json
+    -q -o ${KILN_NORMAL_MAP_LIGHTING} --report ${KILN_NORMAL_MAP_LIGHTING}/report.json --no-cache)
+set_tests_properties(normal_map_lighting_bake PROPERTIES FIXTURES_SETUP normal_map_lighting)
+add_test(NAME browser_normal_map_lighting
+  COMMAND ${KILN_NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/normal-map-lighting.mjs
+    --report ${KILN_NORMAL_MAP_LIGHTING}/report.json --out ${KILN_PREVIEWS_RENDERED}/normal-map-lighting)
+set_tests_properties(browser_normal_map_lighting PROPERTIES
+  FIXTURES_REQUIRED normal_map_lighting TIMEOUT 120 RUN_SERIAL TRUE)

@@ -1,6 +1,7 @@
-// Headless Chromium for the browser tests (render-gltf.mjs, view-test.mjs):
-// Debian's /usr/bin/chromium driven by playwright-core, which brings no
-// browser of its own, with three.js from `kiln view`'s viewer folder.
+// Headless Chromium for the browser tests (render-gltf.mjs, view-test.mjs,
+// normal-map-lighting.mjs): Debian's /usr/bin/chromium driven by
+// playwright-core, which brings no browser of its own, with three.js from
+// `kiln view`'s viewer folder; and what their pages' loopback servers share.
 
 import { existsSync, mkdtempSync, rmSync } from 'node:fs';
 import os from 'node:os';
@@ -83,5 +84,38 @@ export async function keepInside(target, origin, onOutside) {
     if (u.startsWith(`${origin}/`) || u.startsWith('data:') || u.startsWith('blob:')) return route.continue();
     onOutside(u);
     return route.abort('blockedbyclient');
+  });
+}
+
+// A report names files as the bake was told to write them: absolute, or
+// relative to where kiln ran, which is usually not here. The report sits
+// beside its outputs in every layout kiln's tests use, so that is the
+// fallback.
+export function resolveOutput(p, reportPath) {
+  if (path.isAbsolute(p)) return p;
+  if (existsSync(p)) return path.resolve(p);
+  return path.join(path.dirname(reportPath), path.basename(p));
+}
+
+// no-cache, not no-store: Chromium reports a no-store response that the page
+// reads as a stream (three's FileLoader does) as aborted now and then, though
+// the page got every byte.
+export function send(res, status, type, body) {
+  const bytes = Buffer.from(body);
+  res.writeHead(status, { 'Content-Type': type, 'Content-Length': bytes.length, 'Cache-Control': 'no-cache' });
+  res.end(bytes);
+}
+
+// True when every URL path part names a file or folder inside its root: no
+// empty, `.` or `..` part, no separator or NUL.
+export function plainParts(parts) {
+  return parts.length > 0 && !parts.some((p) => p === '' || p === '.' || p === '..' || /[\\/\0]/.test(p));
+}
+
+// `server` listening on a port of 127.0.0.1 the system picks.
+export function listenOnLoopback(server) {
+  return new Promise((resolve, reject) => {
+    server.once('error', reject);
+    server.listen(0, '127.0.0.1', () => resolve(server));
   });
 }

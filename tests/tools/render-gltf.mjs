@@ -2,7 +2,17 @@
 // Renders kiln's glTF previews in headless Chromium with three.js, the way a
 // person would look at them, and checks what a glance cannot: that each file
 // loads without an error, draws something, and has the bounds the bake
-// reported.
+// reported. Each plain .glb preview is also checked for how it looks:
+//
+// - lit sides: the side of its meshes a light hits is clearly brighter than
+//   the same view lit from behind;
+// - base colours: each opaque, lit material with a base colour texture shows,
+//   under uniform white light alone, the mean colour of the factor times the
+//   texture (decoded here from the file, sRGB to linear) and varies with the
+//   texture, judged against the same meshes drawn in that flat colour;
+// - variants: the pictures of an export (or scene) found in plain, Draco and
+//   quantised form (told apart by their glTF extensions), and of the plain
+//   .gltf beside its .glb, are the same as the plain .glb's.
 //
 //   npm ci --prefix tests/tools && npm ci --prefix baker/cli/viewer   # once
 //   node tests/tools/render-gltf.mjs --report REPORT.json [--report ...] --out PNG_DIR
@@ -22,7 +32,16 @@ import http from 'node:http';
 import path from 'node:path';
 import zlib from 'node:zlib';
 
-import { keepInside, launch, requireBrowser, threeDir } from './browser.mjs';
+import {
+  keepInside,
+  launch,
+  listenOnLoopback,
+  plainParts,
+  requireBrowser,
+  resolveOutput,
+  send,
+  threeDir,
+} from './browser.mjs';
 
 const EXIT_FAILED = 1;
 const EXIT_USAGE = 2;
@@ -32,22 +51,56 @@ const HEIGHT = 240;
 // A preview that covers less than this share of the picture is taken as blank.
 const MIN_COVERAGE = 0.01;
 
-const MIN_LIT_MARGIN = 10;
-const MIN_BASE_COLOR_PIXELS = 200;
-const BASE_COLOR_FLOOR = 0.02;
+// Lit sides: mean brightness (0..255 sRGB) by which the side a light hits
+// must beat the same view lit from behind. Measured on the samples: most
+// sides facing away are black (0..2) against 65..200 lit; the least margin,
+// 31, is the demo's plinth, whose lava glows as brightly either way. Normals
+// reversed make the margin negative.
+const MIN_LIT_MARGIN = 15;
+
+// Base colours: the surface's mean linear colour against the flat-coloured
+// rendering of the same view, per channel, relative (to at least
+// BASE_COLOR_FLOOR, so dark channels are judged in absolute terms). Only
+// the texture differs between the two, so what moves the comparison is how
+// evenly the two views show the texture: measured at most 5.3% (the
+// programs' trees, overlapping sprites), 0.4% where all of it shows evenly
+// (the wall). Measured on the samples with the texture taken off (the
+// factor's white instead): 630..1480% off; black: 100%; sRGB read as linear:
+// 160..240%; one texel: 15..71% (the spread below catches it every time).
 const BASE_COLOR_TOLERANCE = 0.15;
+const BASE_COLOR_FLOOR = 0.02;
+// Below this many pixels a material is too small to judge.
+const MIN_BASE_COLOR_PIXELS = 200;
+// A texture sampled at one texel looks like a flat colour: the spread
+// (standard deviation over mean of linear luminance) of the textured surface
+// must exceed the flat-coloured one's by MIN_SPREAD_SHARE of the texture's
+// own spread, when the texture varies at all (MIN_TEXTURE_SPREAD).
+// Mip-mapping lowers the spread where the texture is seen small: the least
+// gain measured is 0.057 of 0.244 (the programs' grass of small sprites);
+// one texel gives next to none (-0.004..+0.010 measured).
 const MIN_TEXTURE_SPREAD = 0.05;
-const MIN_SPREAD_SHARE = 0.3;
-const VARIANT_PIXEL_LEVELS = 16;
-const MAX_VARIANT_DIFFERING_SHARE = 0.01;
+const MIN_SPREAD_SHARE = 0.1;
+
+// Variants: share of the drawn pixels (either picture not background) that
+// may differ by more than VARIANT_PIXEL_LEVELS in a channel. Draco's 14-bit
+// positions and 10-bit normals, and quantisation, shift shading by a few
+// levels and silhouettes by a pixel here and there: measured at most 0.14% of
+// the drawn pixels, except where coplanar sprites overlap and the depth
+// test picks another of them (the programs' trees, 1.4% with Draco). Wrong
+// geometry, normals or UVs change much more: with the compressed forms'
+// normals swizzled, the pictures that failed differed on 6..100% of their
+// pixels; with their UVs halved, 4..48%.
+const VARIANT_PIXEL_LEVELS = 24;
+const MAX_VARIANT_DIFFERING_SHARE = 0.03;
 
 function usage() {
   return [
     'usage: node render-gltf.mjs (--report REPORT.json | --reports-dir DIR)... --out PNG_DIR',
     '',
     'Renders each glTF preview a kiln bake report lists (exports with bounds,',
-    'project scenes) in headless Chromium and checks it loads, is not blank',
-    'and matches the reported bounds.',
+    'project scenes) in headless Chromium and checks it loads, is not blank,',
+    'matches the reported bounds, is lit on the side facing the light, shows',
+    'its base colour textures, and looks the same plain, Draco and quantised.',
   ].join('\n');
 }
 
@@ -76,15 +129,6 @@ async function findReports(dir) {
   return found.sort();
 }
 
-// A report names files as the bake was told to write them: absolute, or
-// relative to where kiln ran, which is usually not here. The report sits
-// beside its outputs in every layout kiln's tests use, so that is the
-// fallback.
-function resolveOutput(p, reportPath) {
-  if (path.isAbsolute(p)) return p;
-  if (existsSync(p)) return path.resolve(p);
-  return path.join(path.dirname(reportPath), path.basename(p));
-}
 
 function isGltf(p) {
   return /\.(glb|gltf)$/i.test(p);
@@ -111,7 +155,7 @@ async function collectTargets(reportPath) {
       file: resolveOutput(p.scene.path, reportPath),
       bounds: p.scene.bounds,
       what: `scene of ${p.name ?? p.project ?? '?'}`,
-      key: `${p.name ?? p.project ?? '?'}/ (scene)`,
+      key: `${p.name ?? p.project ?? '?'} (scene)`,
     });
   }
   return targets;
@@ -256,9 +300,9 @@ async function uriBytes(uri, file) {
   return readFile(path.join(path.dirname(file), decodeURIComponent(uri)));
 }
 
-// glTF material index -> statistics of its base colour texture, for every
-// material that has one.
-async function baseColorTextures(file) {
+// The preview form (variantOf) and, by glTF material index, statistics of
+// every base colour texture.
+async function readPreview(file) {
   const doc = parseGltfFile(await readFile(file), file);
   const found = {};
   for (const [i, m] of (doc.json.materials ?? []).entries()) {
@@ -268,7 +312,7 @@ async function baseColorTextures(file) {
     if (!image) throw new Error(`material ${m.name ?? i}: base colour texture ${t.index} has no image`);
     found[i] = textureStats(decodePng(await imageBytes(doc, image, file)));
   }
-  return found;
+  return { variant: variantOf(doc.json.extensionsUsed ?? []), textures: found };
 }
 
 const CONTENT_TYPES = {
@@ -304,7 +348,8 @@ const PAGE = `<!doctype html>
 </html>
 `;
 
-// Runs in the page: window.kilnRender(url) loads one file and describes it.
+// Runs in the page: window.kilnRender(url, bounds, probe) loads one file,
+// renders it and describes it.
 const PAGE_SCRIPT = `
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
@@ -385,27 +430,33 @@ function idPass(scene, camera, meshes, idOf) {
 }
 
 // The appearance probes render the meshes alone (no lines or points) against
-// black under lights of their own, from the main render's camera.
+// black, from the main render's camera, under the main render's two lights
+// set up anew: the same kinds and number of lights (only their colours,
+// intensities and places change), so that three.js reuses the shaders it
+// compiled for the main render rather than compiling each material again.
 function probeScene(model) {
   const scene = new THREE.Scene();
   scene.background = new THREE.Color(0x000000);
-  scene.add(model);
+  const sky = new THREE.HemisphereLight(0xffffff, 0xffffff, 0);
+  const sun = new THREE.DirectionalLight(0xffffff, 0);
+  scene.add(sky, sun, sun.target, model);
   const meshes = [];
   model.traverse((o) => {
     if (o.isMesh) meshes.push(o);
     else if (o.isLine || o.isPoints) o.visible = false;
   });
-  return { scene, meshes };
+  return { scene, sky, sun, meshes };
 }
 
 // The side of the model the light hits is brighter than the side facing
 // away from it: the same view, lit only by a sun behind the camera, then only
 // by a sun behind the model. Mean sRGB brightness (0..255) over the meshes.
-function litSides(scene, meshes, camera, center, dist) {
+function litSides(probe, camera, center, dist) {
+  const { scene, sky, sun, meshes } = probe;
   const ids = idPass(scene, camera, meshes, () => 1);
-  const sun = new THREE.DirectionalLight(0xffffff, 3);
+  sky.intensity = 0;
+  sun.intensity = 3;
   sun.target.position.copy(center);
-  scene.add(sun, sun.target);
   const toward = camera.position.clone().sub(center).normalize().multiplyScalar(dist);
   const mean = (sign) => {
     sun.position.copy(center).addScaledVector(toward, sign);
@@ -419,27 +470,28 @@ function litSides(scene, meshes, camera, center, dist) {
     }
     return n ? sum / n : NaN;
   };
-  const result = { pixels: ids.reduce((n, v) => n + (v ? 1 : 0), 0), lit: mean(1), away: mean(-1) };
-  scene.remove(sun, sun.target);
-  sun.dispose();
-  return result;
+  return { pixels: ids.reduce((n, v) => n + (v ? 1 : 0), 0), lit: mean(1), away: mean(-1) };
 }
 
 // The base colour as drawn: each opaque, lit, textured material's surface
-// under white ambient light alone (irradiance the same from every side, so
-// the shading is the same on every pixel), against the same meshes with that
-// material's texture replaced by its mean colour (baseColors: glTF material
-// index -> linear RGB mean of its base colour texture, decoded by the test
-// itself). Both with the emissive and occlusion terms off, which would
-// otherwise add to or scale the base colour. Seen from the main view and
-// from the opposite side, so that most of a closed surface counts.
-function baseColorProbe(scene, meshes, camera, center, dist, baseColors) {
+// under uniform white light alone (a hemisphere light of one colour, the same
+// irradiance from every side, so the same shading whatever the normal),
+// against the same meshes with that material's texture replaced by one texel
+// of its mean colour (baseColors: glTF material index -> linear RGB mean of
+// its base colour texture, decoded by the test itself). Both with the
+// emissive and occlusion terms off, which would otherwise add to or scale the
+// base colour (as uniforms, so that the shaders stay). Seen from the main
+// view and from the opposite side, so that most of a closed surface counts.
+function baseColorProbe(probe, camera, center, baseColors) {
+  const { scene, sky, sun, meshes } = probe;
   const index = (m) => parser.associations.get(materialOf(m))?.materials;
   const probed = [];
   for (const m of meshes) {
     const mat = materialOf(m);
     const i = index(m);
-    if (!mat.isMeshStandardMaterial || !mat.map || mat.transparent || mat.alphaTest > 0) continue;
+    // Whether three.js put the texture on (mat.map) is not asked: a missing
+    // one shows as the factor's colour, far off the texture's mean.
+    if (!mat.isMeshStandardMaterial || mat.transparent || mat.alphaTest > 0) continue;
     if (baseColors[i] === undefined || probed.includes(i) || probed.length >= 254) continue;
     probed.push(i);
   }
@@ -448,34 +500,33 @@ function baseColorProbe(scene, meshes, camera, center, dist, baseColors) {
     const k = probed.indexOf(index(m));
     return k < 0 ? 255 : k + 1;
   };
-  const loaded = meshes.map((m) => m.material);
   const seen = new Set();
   for (const m of meshes) {
     for (const mat of [m.material].flat()) {
       if (seen.has(mat)) continue;
       seen.add(mat);
-      if (mat.emissive) mat.emissive.setRGB(0, 0, 0);
-      if ('emissiveMap' in mat) mat.emissiveMap = null;
-      if ('aoMap' in mat) mat.aoMap = null;
-      mat.needsUpdate = true;
+      mat.emissive?.setRGB(0, 0, 0);
+      if ('aoMapIntensity' in mat) mat.aoMapIntensity = 0;
     }
   }
-  const flat = new Map();
-  const flattened = meshes.map((m) => {
-    if (idOf(m) === 255) return m.material;
+  // One texel of each mean, in half floats (linear, filterable everywhere)
+  // rather than 8-bit sRGB, whose rounding would move dark means by percents.
+  const swaps = [];
+  for (const m of meshes) {
     const mat = materialOf(m);
-    if (!flat.has(mat)) {
-      const f = mat.clone();
-      f.map = null;
-      const [r, g, b] = baseColors[index(m)];
-      f.color.multiply(new THREE.Color().setRGB(r, g, b, THREE.LinearSRGBColorSpace));
-      f.needsUpdate = true;
-      flat.set(mat, f);
-    }
-    return flat.get(mat);
-  });
-  const ambient = new THREE.AmbientLight(0xffffff, 1);
-  scene.add(ambient);
+    if (idOf(m) === 255 || swaps.some((s) => s.mat === mat)) continue;
+    const [r, g, b] = baseColors[index(m)];
+    const half = THREE.DataUtils.toHalfFloat;
+    const texel = new THREE.DataTexture(new Uint16Array([half(r), half(g), half(b), half(1)]), 1, 1,
+      THREE.RGBAFormat, THREE.HalfFloatType);
+    texel.colorSpace = THREE.LinearSRGBColorSpace;
+    texel.needsUpdate = true;
+    swaps.push({ mat, map: mat.map, texel });
+  }
+  sky.color.set(0xffffff);
+  sky.groundColor.set(0xffffff);
+  sky.intensity = 1;
+  sun.intensity = 0;
   const zero = () => ({ n: 0, rgb: [0, 0, 0], lum: 0, lum2: 0 });
   const stats = probed.map(() => ({ drawn: zero(), flat: zero() }));
   const accumulate = (ids, key) => {
@@ -492,22 +543,25 @@ function baseColorProbe(scene, meshes, camera, center, dist, baseColors) {
       s.lum2 += l * l;
     }
   };
+  // A material three.js left without a map needs a shader with one.
+  const swap = (to) => swaps.forEach((s) => {
+    s.mat.map = s[to];
+    if (!s.map) s.mat.needsUpdate = true;
+  });
   const offset = camera.position.clone().sub(center);
   for (const side of [1, -1]) {
     const view = camera.clone();
     view.position.copy(center).addScaledVector(offset, side);
     view.lookAt(center);
     const ids = idPass(scene, view, meshes, idOf);
-    meshes.forEach((m, i) => (m.material = loaded[i]));
     renderer.render(scene, view);
     accumulate(ids, 'drawn');
-    meshes.forEach((m, i) => (m.material = flattened[i]));
+    swap('texel');
     renderer.render(scene, view);
     accumulate(ids, 'flat');
+    swap('map');
   }
-  meshes.forEach((m, i) => (m.material = loaded[i]));
-  scene.remove(ambient);
-  for (const f of flat.values()) f.dispose();
+  for (const s of swaps) s.texel.dispose();
   const summary = (s) => {
     const mean = s.lum / Math.max(s.n, 1);
     const sd = Math.sqrt(Math.max(s.lum2 / Math.max(s.n, 1) - mean * mean, 0));
@@ -526,8 +580,9 @@ let parser = null;
 
 // Loads one file, renders it and describes it. bounds (the report's) frame
 // the camera, so that every variant of an export is seen from the same
-// place; baseColors as for baseColorProbe.
-window.kilnRender = async (url, bounds, baseColors) => {
+// place. With probe ({ baseColors } as for baseColorProbe), the appearance
+// probes run too.
+window.kilnRender = async (url, bounds, probe) => {
   const gltf = await loader.loadAsync(url);
   parser = gltf.parser;
   const scene = new THREE.Scene();
@@ -566,21 +621,18 @@ window.kilnRender = async (url, bounds, baseColors) => {
     if (Math.abs(drawn[i] - empty[i]) > 2 || Math.abs(drawn[i + 1] - empty[i + 1]) > 2 ||
         Math.abs(drawn[i + 2] - empty[i + 2]) > 2) covered++;
   }
-  let rgba = '';
-  for (let i = 0; i < drawn.length; i += 0x8000) rgba += String.fromCharCode(...drawn.subarray(i, i + 0x8000));
   const result = {
     box: box.isEmpty() ? null : { min: box.min.toArray(), max: box.max.toArray() },
     ...counts(model),
     coverage: covered / (W * H),
-    extensions: parser.json.extensionsUsed ?? [],
+    background: Array.from(empty.subarray(0, 3)),
     png: canvas.toDataURL('image/png'),
-    rgba: btoa(rgba),
   };
-  if (center) {
-    const probe = probeScene(model);
-    if (probe.meshes.length) {
-      result.sides = litSides(probe.scene, probe.meshes, camera, center, dist);
-      result.baseColors = baseColorProbe(probe.scene, probe.meshes, camera, center, dist, baseColors ?? {});
+  if (center && probe) {
+    const p = probeScene(model);
+    if (p.meshes.length) {
+      result.sides = litSides(p, camera, center, dist);
+      result.baseColors = baseColorProbe(p, camera, center, probe.baseColors);
     }
   }
   model.traverse((o) => {
@@ -596,14 +648,6 @@ window.kilnRender = async (url, bounds, baseColors) => {
 window.kilnReady = true;
 `;
 
-// no-cache, not no-store: Chromium reports a no-store response that the page
-// reads as a stream (three's FileLoader does) as aborted now and then, though
-// the page got every byte.
-function send(res, status, type, body) {
-  const bytes = Buffer.from(body);
-  res.writeHead(status, { 'Content-Type': type, 'Content-Length': bytes.length, 'Cache-Control': 'no-cache' });
-  res.end(bytes);
-}
 
 // Serves the page, the three package and each target's own folder (under
 // /files/<folder index>/), and nothing else.
@@ -621,7 +665,7 @@ function startServer(fileDirs) {
       else if (parts[0] === 'files' && /^\d+$/.test(parts[1] ?? '') && Number(parts[1]) < fileDirs.length) {
         [root, rest] = [fileDirs[Number(parts[1])], parts.slice(2)];
       }
-      if (!root || rest.length === 0 || rest.some((p) => p === '' || p === '.' || p === '..' || /[\\/\0]/.test(p))) {
+      if (!root || !plainParts(rest)) {
         return send(res, 404, 'text/plain', 'not found\n');
       }
       const file = path.join(root, ...rest);
@@ -632,10 +676,7 @@ function startServer(fileDirs) {
       send(res, 500, 'text/plain', `${err.message}\n`);
     }
   });
-  return new Promise((resolve, reject) => {
-    server.once('error', reject);
-    server.listen(0, '127.0.0.1', () => resolve(server));
-  });
+  return listenOnLoopback(server);
 }
 
 function checkBounds(got, want) {
@@ -688,16 +729,19 @@ function checkBaseColors(probes, textures) {
     }
     const off = p.drawn.rgb.map((v, k) => Math.abs(v - p.flat.rgb[k]) / Math.max(p.flat.rgb[k], BASE_COLOR_FLOOR));
     const worst = Math.max(...off);
+    const gain = p.drawn.spread - p.flat.spread;
     parts.push(`${p.name} ${fmtRgb(p.drawn.rgb)} vs ${fmtRgb(p.flat.rgb)} (${(worst * 100).toFixed(1)}% off), ` +
-      `spread ${p.drawn.spread.toFixed(3)} vs texture ${tex.spread.toFixed(3)}`);
+      `spread ${p.drawn.spread.toFixed(3)} vs flat ${p.flat.spread.toFixed(3)}, texture ${tex.spread.toFixed(3)}`);
     if (!(worst <= BASE_COLOR_TOLERANCE)) {
       problems.push(`material ${p.name}: the surface's mean colour ${fmtRgb(p.drawn.rgb)} (linear) is ` +
         `${(worst * 100).toFixed(1)}% off the base colour factor times the texture's mean, ${fmtRgb(p.flat.rgb)} ` +
         `as drawn in that flat colour (at most ${BASE_COLOR_TOLERANCE * 100}%; texture missing, black or in the wrong colour space?)`);
     }
-    if (tex.spread >= MIN_TEXTURE_SPREAD && !(p.drawn.spread >= MIN_SPREAD_SHARE * tex.spread)) {
-      problems.push(`material ${p.name}: the surface hardly varies (spread ${p.drawn.spread.toFixed(3)}) though its ` +
-        `texture does (${tex.spread.toFixed(3)}; need ${MIN_SPREAD_SHARE} of it): sampled at one texel?`);
+    if (tex.spread >= MIN_TEXTURE_SPREAD && !(gain >= MIN_SPREAD_SHARE * tex.spread)) {
+      problems.push(`material ${p.name}: the surface varies no more with its texture than in one flat colour ` +
+        `(spread ${p.drawn.spread.toFixed(3)} against ${p.flat.spread.toFixed(3)}; the texture's is ` +
+        `${tex.spread.toFixed(3)}, need ${MIN_SPREAD_SHARE} of that more): the texture is sampled at one texel ` +
+        `(no UVs, or all alike?)`);
     }
   }
   return { problems, summary: parts.length ? `, base colour: ${parts.join('; ')}` : '' };
@@ -711,43 +755,51 @@ function variantOf(extensions) {
   return draco ? 'draco' : quantized ? 'quantized' : 'plain';
 }
 
-function pictureDifference(a, b) {
+// Share of the pixels either picture draws (not the background) on which
+// the two differ by more than VARIANT_PIXEL_LEVELS in some channel.
+function pictureDifference(a, b, background) {
+  let drawn = 0;
   let differing = 0;
-  let sum = 0;
   for (let i = 0; i < a.length; i += 4) {
     let worst = 0;
+    let model = false;
     for (let c = 0; c < 3; c++) {
-      const d = Math.abs(a[i + c] - b[i + c]);
-      worst = Math.max(worst, d);
-      sum += d;
+      worst = Math.max(worst, Math.abs(a[i + c] - b[i + c]));
+      if (Math.abs(a[i + c] - background[c]) > 2 || Math.abs(b[i + c] - background[c]) > 2) model = true;
     }
+    if (model) drawn++;
     if (worst > VARIANT_PIXEL_LEVELS) differing++;
   }
-  return { share: differing / (a.length / 4), mean: sum / (a.length * 0.75) };
+  return { drawn, share: drawn ? differing / drawn : 0 };
 }
 
-// Every export (and scene) baked plain, with Draco and quantised must look
-// the same in each: each picture against the plain .glb's (the .gltf form
-// too). Returns the number of failures.
+// Every export (and scene) must look the same in each form it was baked
+// in: each picture against that of the plain .glb of the same export, same
+// project and same reported bounds (the variants' bounds are the same, taken
+// before quantisation). The reference is the .glb beside a .gltf if there is
+// one (a Draco bake's line-only files are plain too). Returns the number of
+// failures.
 function compareVariants(pictures) {
   const groups = new Map();
   for (const p of pictures) {
-    if (!groups.has(p.target.key)) groups.set(p.target.key, []);
-    groups.get(p.target.key).push(p);
+    const key = `${p.target.key} ${JSON.stringify(p.target.bounds)}`;
+    if (!groups.has(key)) groups.set(key, []);
+    groups.get(key).push(p);
   }
   let failures = 0;
   let compared = 0;
-  for (const [key, group] of groups) {
-    const has = (v) => group.some((p) => p.variant === v);
-    if (!has('plain') || !has('draco') || !has('quantized')) continue;
-    const ref = group.find((p) => p.variant === 'plain' && /\.glb$/i.test(p.target.file)) ??
-      group.find((p) => p.variant === 'plain');
+  for (const group of groups.values()) {
+    const plainGlbs = group.filter((p) => p.variant === 'plain' && /\.glb$/i.test(p.target.file));
+    const besideGltf = (p) => group.some((q) => q.target.file === p.target.file.replace(/\.glb$/i, '.gltf'));
+    const ref = plainGlbs.find(besideGltf) ?? plainGlbs[0];
+    if (!ref) continue;
     for (const p of group) {
       if (p === ref) continue;
       compared++;
-      const d = pictureDifference(ref.rgba, p.rgba);
-      const what = `${key}: ${p.png} against ${ref.png}: ${(d.share * 100).toFixed(2)}% of pixels differ by more than ` +
-        `${VARIANT_PIXEL_LEVELS} levels (at most ${MAX_VARIANT_DIFFERING_SHARE * 100}%), mean difference ${d.mean.toFixed(2)}`;
+      const d = pictureDifference(ref.rgba, p.rgba, ref.background);
+      const what = `${p.target.key} (${p.variant}): ${p.png} against ${ref.png}: ${(d.share * 100).toFixed(2)}% of ` +
+        `the ${d.drawn} pixels drawn differ by more than ${VARIANT_PIXEL_LEVELS} levels ` +
+        `(at most ${MAX_VARIANT_DIFFERING_SHARE * 100}%)`;
       if (d.share <= MAX_VARIANT_DIFFERING_SHARE) {
         console.log(`ok   same picture ${what}`);
       } else {
@@ -756,7 +808,8 @@ function compareVariants(pictures) {
       }
     }
   }
-  console.log(`render-gltf: ${compared} pictures of Draco, quantised and .gltf previews compared with the plain .glb's`);
+  console.log(`render-gltf: ${compared} pictures compared with the plain .glb of the same export, ` +
+    `${compared - failures} the same, ${failures} different`);
   return failures;
 }
 
@@ -806,6 +859,7 @@ async function main() {
   const origin = `http://127.0.0.1:${server.address().port}`;
   let browser;
   let failures = 0;
+  let different = 0;
   try {
     browser = await launch(chromium, { width: WIDTH, height: HEIGHT });
     const { context } = browser;
@@ -833,16 +887,20 @@ async function main() {
       problems = [];
       const before = outside.length;
       let result = null;
-      let textures = {};
+      let preview = null;
       try {
         if (!existsSync(t.file)) throw new Error('file not found');
-        textures = await baseColorTextures(t.file);
+        preview = await readPreview(t.file).catch((err) => {
+          throw new Error(`reading its base colour textures: ${err.message}`);
+        });
         page ??= await openPage();
         const url = `/files/${dirs.indexOf(path.dirname(t.file))}/${encodeURIComponent(path.basename(t.file))}`;
-        const means = Object.fromEntries(Object.entries(textures).map(([i, x]) => [i, x.mean]));
-        const t0 = Date.now();
-        result = await page.evaluate(([u, b, m]) => window.kilnRender(u, b, m), [url, t.bounds, means]);
-        console.log("TIME", Date.now() - t0, t.file);
+        // The appearance probes run on the plain .glb files only: the other
+        // forms must look the same (compareVariants), and hold the same
+        // materials and images.
+        const probe = preview.variant === 'plain' && /\.glb$/i.test(t.file) &&
+          { baseColors: Object.fromEntries(Object.entries(preview.textures).map(([i, x]) => [i, x.mean])) };
+        result = await page.evaluate(([u, b, p]) => window.kilnRender(u, b, p), [url, t.bounds, probe]);
       } catch (err) {
         problems.push(`load failed: ${err.message.split('\n')[0]}`);
       }
@@ -850,7 +908,8 @@ async function main() {
       let summary = '';
       if (result) {
         const png = names[n];
-        await writeFile(path.join(args.out, png), Buffer.from(result.png.split(',')[1], 'base64'));
+        const pngBytes = Buffer.from(result.png.split(',')[1], 'base64');
+        await writeFile(path.join(args.out, png), pngBytes);
         const b = checkBounds(result.box, t.bounds);
         if (b) problems.push(b);
         if (result.coverage < MIN_COVERAGE) {
@@ -858,11 +917,16 @@ async function main() {
         }
         const lit = checkSides(result.sides);
         if (lit.problem) problems.push(lit.problem);
-        const colours = checkBaseColors(result.baseColors ?? [], textures);
+        const colours = checkBaseColors(result.baseColors ?? [], preview.textures);
         problems.push(...colours.problems);
         summary = `${result.triangles} triangles, ${result.lines} lines, ${(result.coverage * 100).toFixed(1)}% drawn` +
           `${lit.summary}${colours.summary} -> ${png}`;
-        pictures.push({ target: t, png, variant: variantOf(result.extensions), rgba: Buffer.from(result.rgba, 'base64') });
+        // The PNG holds the canvas's pixels losslessly: cheaper to decode
+        // here than to pass them out of the page a second time.
+        pictures.push({
+          target: t, png, variant: preview.variant, background: result.background,
+          rgba: decodePng(pngBytes).rgba,
+        });
       }
       // Closing the page aborts whatever the network layer still holds, such
       // as a response the page has read but not yet reported finished: only
@@ -879,15 +943,16 @@ async function main() {
         console.log(`ok   ${t.file} (${t.what}): ${summary}`);
       }
     }
-    failures += compareVariants(pictures);
+    different = compareVariants(pictures);
   } finally {
     await browser?.close();
     server.close();
   }
   const passed = targets.length - failures;
   console.log(`render-gltf: pictures in ${args.out}`);
-  console.log(`render-gltf: ${passed} passed, ${failures} failed`);
-  process.exit(failures ? EXIT_FAILED : 0);
+  console.log(`render-gltf: ${passed} passed, ${failures} failed` +
+    `${different ? `; ${different} variant picture(s) differ` : ''}`);
+  process.exit(failures || different ? EXIT_FAILED : 0);
 }
 
 await main();
