@@ -22,7 +22,7 @@ struct MaterialTexture {
 
 struct Material {
   std::string name;  // the op id
-  glm::vec4 base_color_factor{1.0f};
+  glm::vec4 base_color_factor{1.0f};  // linear RGB (glTF's baseColorFactor), alpha
   float metallic_factor = 0.0f;
   float roughness_factor = 1.0f;
   glm::vec3 emissive_factor{0.0f};

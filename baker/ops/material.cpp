@@ -6,6 +6,7 @@
 #include "baker/material/material.h"
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
+#include "baker/texture/lighting.h"
 
 namespace kiln {
 namespace {
@@ -45,7 +46,11 @@ void warn_of_alpha_that_cannot_work(OpContext& ctx, const Material& m) {
 Value run_material(OpContext& ctx) {
   auto m = std::make_shared<Material>();
   m->name = ctx.op_id();
-  m->base_color_factor = ctx.param_color("base_color_factor");
+  // Given sRGB-encoded, as every colour parameter is; glTF's (and the pack's)
+  // baseColorFactor is linear, as mesh.color stores vertex colours.
+  const glm::vec4 srgb = ctx.param_color("base_color_factor");
+  m->base_color_factor = glm::vec4(srgb_to_linear(srgb.r), srgb_to_linear(srgb.g),
+                                   srgb_to_linear(srgb.b), srgb.a);
   m->metallic_factor = ctx.param_float("metallic_factor");
   m->roughness_factor = ctx.param_float("roughness_factor");
   m->emissive_factor = ctx.param_vec3("emissive_factor");
@@ -84,7 +89,8 @@ OpSpec material_spec() {
   s.output = ValueType::material;
   s.params = {
       ParamSpec::Rgba("base_color_factor", glm::vec4(1.0f),
-                      "Multiplies the base colour texture (sRGB-encoded RGBA)."),
+                      "Multiplies the base colour texture; given sRGB-encoded like every colour, "
+                      "stored linear as glTF's baseColorFactor (alpha as given)."),
       ParamSpec::Real("metallic_factor", 0.0, 0.0, 1.0, "Metalness; multiplies the texture's B."),
       ParamSpec::Real("roughness_factor", 1.0, 0.0, 1.0, "Roughness; multiplies the texture's G."),
       ParamSpec::Vector3("emissive_factor", glm::vec3(0.0f), 0.0, 1.0,

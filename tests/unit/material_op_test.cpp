@@ -173,7 +173,12 @@ TEST(MaterialOp, BindsNamedTexturesAndFactors) {
                         "hull_paint");
   ASSERT_TRUE(m);
   EXPECT_EQ(m->name, "hull_paint");
-  EXPECT_EQ(m->base_color_factor, glm::vec4(0.5f, 0.25f, 1.0f, 0.75f));
+  // sRGB-encoded in the project, linear in the material (glTF's
+  // baseColorFactor): 0.5 is 0.214 in linear light; alpha stays.
+  EXPECT_NEAR(m->base_color_factor.r, 0.21404f, 1e-4f);
+  EXPECT_NEAR(m->base_color_factor.g, 0.05088f, 1e-4f);
+  EXPECT_FLOAT_EQ(m->base_color_factor.b, 1.0f);
+  EXPECT_FLOAT_EQ(m->base_color_factor.a, 0.75f);
   EXPECT_FLOAT_EQ(m->metallic_factor, 0.8f);
   EXPECT_FLOAT_EQ(m->roughness_factor, 0.3f);
   EXPECT_EQ(m->emissive_factor, glm::vec3(1.0f, 0.5f, 0.0f));
