@@ -153,6 +153,32 @@ TEST(MapBake, BentNormalsLeanAwayFromAWall) {
   EXPECT_NEAR(near_wall.y, 0.0f, 0.1f);
 }
 
+// glTF's normal texture convention, read off the texels with no tangent
+// frame in between: on a grid (u along +X, v along +Z, so the image's top
+// lies towards -Z), a high surface whose normal leans towards the image's top
+// stores green above 0.5, and one leaning towards the image's right stores
+// red above 0.5.
+TEST(MapBake, NormalMapFollowsGltfsConventionPlusXRightPlusYUp) {
+  const Mesh low = kiln::make_grid({2.0f, 2.0f}, {1, 1});
+  MapBakeOptions o = options(BakeMap::normal, 16);
+  o.frontal_distance = 1.0f;
+  o.rear_distance = 1.0f;
+  auto baked_at_centre = [&](glm::vec3 rotate_degrees) {
+    Mesh high = low;
+    kiln::transform_mesh(high, kiln::trs_matrix({1, 1, 1}, rotate_degrees, {0, 0, 0}));
+    high.corner_normal = kiln::flat_corner_normals(high);
+    return vector_at(bake(low, high, o), 8, 8);
+  };
+  // About X by -20 degrees: +Y turns towards -Z, the image's top.
+  const glm::vec3 towards_top = baked_at_centre({-20.0f, 0.0f, 0.0f});
+  EXPECT_NEAR(towards_top.y, std::sin(glm::radians(20.0f)), 0.01f);
+  EXPECT_NEAR(towards_top.x, 0.0f, 0.01f);
+  // About Z by -20 degrees: +Y turns towards +X, the image's right.
+  const glm::vec3 towards_right = baked_at_centre({0.0f, 0.0f, -20.0f});
+  EXPECT_NEAR(towards_right.x, std::sin(glm::radians(20.0f)), 0.01f);
+  EXPECT_NEAR(towards_right.y, 0.0f, 0.01f);
+}
+
 // How well a normal map of a subdivided sphere, baked onto its coarse cage
 // (smooth or faceted normals), decodes to the fine surface's normals when read
 // the way glTF viewers read it: glTF's normal texture convention (+Y towards
