@@ -70,7 +70,7 @@ class Nginx {
   Nginx() {
     const fs::path root = dir_.path() / "root";
     fs::create_directories(root);
-    port_ = kiln::test::unused_port();
+    port_ = reserved_.port();
     std::string conf;
     // As root, workers would run as `nobody` and could not write the root.
     if (::geteuid() == 0) conf += "user root;\n";
@@ -80,7 +80,7 @@ class Nginx {
             "/access.log;\n  client_body_temp_path " + d + "/body;\n  proxy_temp_path " + d +
             "/proxy;\n  fastcgi_temp_path " + d + "/fastcgi;\n  uwsgi_temp_path " + d +
             "/uwsgi;\n  scgi_temp_path " + d + "/scgi;\n  client_max_body_size 0;\n" +
-            "  server {\n    listen 127.0.0.1:" + std::to_string(port_) + ";\n    root " +
+            "  server {\n    listen 127.0.0.1:" + std::to_string(port_) + " reuseport;\n    root " +
             root.string() +
             ";\n    location / {\n      dav_methods PUT;\n      create_full_put_path on;\n"
             "    }\n  }\n}\n";
@@ -131,6 +131,7 @@ class Nginx {
 
  private:
   kiln::test::TempDir dir_;
+  kiln::test::ReservedPort reserved_;  // nginx shares it through reuseport
   int port_ = 0;
   pid_t pid_ = -1;
 };
@@ -260,7 +261,8 @@ class RemoteCacheFaults : public ::testing::Test {
 };
 
 TEST_F(RemoteCacheFaults, NothingListeningCostsAWarningAndALocalBake) {
-  const std::string url = "http://127.0.0.1:" + std::to_string(kiln::test::unused_port());
+  const kiln::test::ReservedPort refusing;
+  const std::string url = "http://127.0.0.1:" + std::to_string(refusing.port());
   Bake b = bake(tmp.path() / "b", {"--remote-cache", url});
   ASSERT_EQ(b.run.code, 0) << b.run.err;
   EXPECT_NE(b.run.err.find("kiln: warning: remote cache " + url), std::string::npos) << b.run.err;

@@ -19,6 +19,7 @@
 
 #include "baker/cache/local_cache.h"
 #include "support/temp_dir.h"
+#include "support/unprivileged.h"
 
 namespace {
 
@@ -381,7 +382,6 @@ TEST(LocalCache, EmptyDirectoryStoresNothingAnywhere) {
 }
 
 TEST(LocalCache, ReadOnlyDirectoryStillServesItsEntries) {
-  if (::geteuid() == 0) GTEST_SKIP() << "root writes anywhere";
   kiln::test::TempDir tmp;
   {
     LocalCache writer(tmp.path() / "c");
@@ -392,12 +392,19 @@ TEST(LocalCache, ReadOnlyDirectoryStillServesItsEntries) {
     if (e.is_directory()) dirs.push_back(e.path());
   dirs.push_back(tmp.path() / "c");
   for (const auto& d : dirs) fs::permissions(d, fs::perms::owner_write, fs::perm_options::remove);
-  Warnings w;
-  LocalCache cache(tmp.path() / "c", kiln::kDefaultCacheMaxBytes, w.fn());
-  EXPECT_EQ(cache.get("value", key(1)), bytes_of(1, 10));
-  EXPECT_FALSE(cache.put("value", key(2), bytes_of(2, 10)));
-  EXPECT_EQ(w.lines.size(), 1u);
+  // Root writes through missing write bits, so the reading cache runs where
+  // they hold (as nobody under root, who may read and search the folders).
+  const std::string failure = kiln::test::run_unprivileged([&]() -> std::string {
+    Warnings w;
+    LocalCache cache(tmp.path() / "c", kiln::kDefaultCacheMaxBytes, w.fn());
+    if (cache.get("value", key(1)) != bytes_of(1, 10)) return "the stored entry does not read back";
+    if (cache.put("value", key(2), bytes_of(2, 10)))
+      return "a put into a read-only cache succeeded";
+    if (w.lines.size() != 1) return "expected one warning, got " + std::to_string(w.lines.size());
+    return "";
+  });
   for (const auto& d : dirs) fs::permissions(d, fs::perms::owner_write, fs::perm_options::add);
+  EXPECT_EQ(failure, "");
 }
 
 // Puts and gets keys 0..15 (each key's bytes fixed by the key) `rounds` times

@@ -393,8 +393,8 @@ TEST(RemoteCache, ServerErrorsAreRetriedThenSwitchTheRemoteOff) {
 
 TEST(RemoteCache, NothingListeningSwitchesTheRemoteOffWithAWarning) {
   Warnings w;
-  RemoteCache cache(url_of("http://127.0.0.1:" + std::to_string(kiln::test::unused_port())),
-                    quick(), w.fn());
+  const kiln::test::ReservedPort refusing;
+  RemoteCache cache(url_of("http://127.0.0.1:" + std::to_string(refusing.port())), quick(), w.fn());
   EXPECT_FALSE(cache.put("value", kKey, kBlob));
   EXPECT_FALSE(cache.enabled());
   EXPECT_TRUE(w.any_contains("could not connect"));
@@ -489,8 +489,9 @@ TEST(TieredCache, ARemoteThatIsDownLeavesTheLocalCacheWorking) {
   kiln::test::TempDir tmp;
   kiln::LocalCache local(tmp.path());
   Warnings w;
-  RemoteCache remote(url_of("http://127.0.0.1:" + std::to_string(kiln::test::unused_port())),
-                     quick(), w.fn());
+  const kiln::test::ReservedPort refusing;
+  RemoteCache remote(url_of("http://127.0.0.1:" + std::to_string(refusing.port())), quick(),
+                     w.fn());
   kiln::TieredCache tiered(local, remote);
   EXPECT_FALSE(tiered.get("value", kKey));
   EXPECT_TRUE(tiered.put("value", kKey, kBlob));
