@@ -7,6 +7,8 @@
 #include <set>
 
 #include <fmt/format.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
@@ -198,6 +200,14 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
   auto t0 = std::chrono::steady_clock::now();
   BakeReport report;
   report.file = path;
+  // -j N means N threads. TBB caps every arena at the core count unless the
+  // process allows more, which would make -j 4 on a two-core machine two
+  // threads, and a check that outputs do not depend on the thread count
+  // compare less than it says.
+  std::optional<tbb::global_control> allow;
+  if (opts.threads > tbb::info::default_concurrency())
+    allow.emplace(tbb::global_control::max_allowed_parallelism, size_t(opts.threads));
+  report.threads = opts.threads > 0 ? opts.threads : tbb::this_task_arena::max_concurrency();
   // Checked between the phases; the report then says why nothing was written.
   auto stop_requested = [&] { return report.cancelled = opts.cancel && opts.cancel->load(); };
   Project project = load_project(path, diags, opts.load);
@@ -313,8 +323,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
 
     auto value_of = [&](size_t node) -> const Value& { return result.roots[root_index.at(node)]; };
 
-    int threads = opts.threads > 0 ? opts.threads : tbb::this_task_arena::max_concurrency();
-    tbb::task_arena arena(threads);
+    tbb::task_arena arena(report.threads);
 
     std::vector<const Material*> preview_materials;
     for (size_t i = 0; i < graph.exports.size(); ++i)
@@ -648,8 +657,8 @@ nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_
     }
     peak = std::max(peak, r.peak_bytes);
     json pj{{"name", r.project}, {"file", r.file.string()},    {"ok", r.ok},
-            {"ms", r.ms},        {"peak_bytes", r.peak_bytes}, {"ops", ops},
-            {"exports", exports}};
+            {"ms", r.ms},        {"peak_bytes", r.peak_bytes}, {"threads", r.threads},
+            {"ops", ops},        {"exports", exports}};
     pj["interrupted"] = r.cancelled;
     if (r.ok) {
       pj["pack"] = file_json(r.pack);

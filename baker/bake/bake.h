@@ -116,6 +116,7 @@ struct BakeReport {
       scene;  // <project>.scene.glb (and .gltf files); empty without mesh exports
   PreviewBounds scene_bounds;
   size_t peak_bytes = 0;
+  int threads = 0;  // the threads the bake ran on (BakeOptions::threads, else the cores)
   double ms = 0.0;
 };
 

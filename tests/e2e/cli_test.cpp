@@ -6,6 +6,7 @@
 #include <regex>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -89,16 +90,16 @@ TEST(Cli, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
     ASSERT_EQ(
         kiln({"bake", p.string(), "--root", kSamples, "-o", a.path().string(), "-j", "1"}).code, 0);
     ASSERT_EQ(
-        kiln({"bake", p.string(), "--root", kSamples, "-o", b.path().string(), "-j", "2"}).code, 0);
+        kiln({"bake", p.string(), "--root", kSamples, "-o", b.path().string(), "-j", "4"}).code, 0);
     ASSERT_EQ(
-        kiln({"bake", p.string(), "--root", kSamples, "-o", c.path().string(), "-j", "2"}).code, 0);
+        kiln({"bake", p.string(), "--root", kSamples, "-o", c.path().string(), "-j", "4"}).code, 0);
   }
   auto fa = files_in(a.path());
   ASSERT_EQ(fa.size(), 16u);  // packs, previews, the demo scene and texture PNGs
   for (const fs::path& f : fa) {
     std::string bytes = slurp(f);
     EXPECT_EQ(bytes, slurp(b.path() / f.filename()))
-        << f.filename() << " differs between -j 1 and -j 2";
+        << f.filename() << " differs between -j 1 and -j 4";
     EXPECT_EQ(bytes, slurp(c.path() / f.filename())) << f.filename() << " differs between runs";
   }
 }
@@ -111,13 +112,13 @@ TEST(Cli, MeshSampleIsByteIdenticalAcrossThreadCounts) {
       kiln({"bake", kMeshes.string(), "--root", kSamples, "-o", a.path().string(), "-j", "1"}).code,
       0);
   ASSERT_EQ(
-      kiln({"bake", kMeshes.string(), "--root", kSamples, "-o", b.path().string(), "-j", "2"}).code,
+      kiln({"bake", kMeshes.string(), "--root", kSamples, "-o", b.path().string(), "-j", "4"}).code,
       0);
   auto fa = files_in(a.path());
   ASSERT_GE(fa.size(), 10u);
   for (const fs::path& f : fa)
     EXPECT_EQ(slurp(f), slurp(b.path() / f.filename()))
-        << f.filename() << " differs between -j 1 and -j 2";
+        << f.filename() << " differs between -j 1 and -j 4";
 }
 
 TEST(Cli, MeshSampleUsesEveryMeshOp) {
@@ -404,6 +405,25 @@ TEST(Cli, ProgramsSamplePacksEveryProgramWithItsLayoutAndCodec) {
   EXPECT_EQ(shadow["streams"][1]["count"], 576);  // a record per edge
 }
 
+// -j N runs a bake on N threads even past the machine's cores (TBB would cap
+// it there), so the comparisons above compare 1 with 4 threads on a two-core
+// CI machine too; the report says how many it ran on.
+TEST(Cli, JobsAreHonouredPastTheCoreCountAndReported) {
+  kiln::test::TempDir dir;
+  const fs::path report = dir.path() / "r.json";
+  ASSERT_EQ(kiln({"bake", kDemo.string(), "--root", kSamples, "-o", dir.path().string(), "-j", "6",
+                  "--no-cache", "--report", report.string()})
+                .code,
+            0);
+  EXPECT_EQ(json::parse(slurp(report))["projects"][0]["threads"], 6);
+  ASSERT_EQ(kiln({"bake", kDemo.string(), "--root", kSamples, "-o", dir.path().string(),
+                  "--no-cache", "--report", report.string()})
+                .code,
+            0);
+  EXPECT_EQ(json::parse(slurp(report))["projects"][0]["threads"],
+            int(std::thread::hardware_concurrency()));
+}
+
 TEST(Cli, ProgramsSampleIsByteIdenticalAcrossThreadCounts) {
   kiln::test::TempDir a, b;
   ASSERT_EQ(
@@ -411,12 +431,12 @@ TEST(Cli, ProgramsSampleIsByteIdenticalAcrossThreadCounts) {
           .code,
       0);
   ASSERT_EQ(
-      kiln({"bake", kPrograms.string(), "--root", kSamples, "-o", b.path().string(), "-j", "2"})
+      kiln({"bake", kPrograms.string(), "--root", kSamples, "-o", b.path().string(), "-j", "4"})
           .code,
       0);
   for (const fs::path& f : files_in(a.path()))
     EXPECT_EQ(slurp(f), slurp(b.path() / f.filename()))
-        << f.filename() << " differs between -j 1 and -j 2";
+        << f.filename() << " differs between -j 1 and -j 4";
 }
 
 TEST(Cli, BadExportSettingsNameTheExportAndPointer) {

@@ -5,8 +5,6 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <tbb/global_control.h>
-#include <tbb/task_arena.h>
 
 #include "baker/bake/preview.h"
 #include "baker/mesh/combine.h"
@@ -20,6 +18,7 @@
 #include "baker/mesh/triangulate.h"
 #include "packer/programs.h"
 #include "support/mikktspace_reference.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -325,15 +324,14 @@ TEST(MapBake, SameBytesForAnyThreadCount) {
   so.levels = 2;
   const Mesh fine = kiln::subdivide_catmull_clark(cage, so);
   // More threads than the machine may have cores, so the split is real.
-  tbb::global_control allow(tbb::global_control::max_allowed_parallelism, 4);
   for (BakeMap map : {BakeMap::ao, BakeMap::normal, BakeMap::thickness}) {
     MapBakeOptions o = options(map, 64);
     o.samples = 4;
     o.rays = 16;
     o.ray_distance = 0.5f;
     Texture one, four;
-    tbb::task_arena(1).execute([&] { one = bake(cage, fine, o); });
-    tbb::task_arena(4).execute([&] { four = bake(cage, fine, o); });
+    kiln::test::on_threads(1, [&] { one = bake(cage, fine, o); });
+    kiln::test::on_threads(kiln::test::kManyThreads, [&] { four = bake(cage, fine, o); });
     EXPECT_EQ(one.rgba, four.rgba) << int(map);
   }
 }

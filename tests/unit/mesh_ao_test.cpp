@@ -6,8 +6,6 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <tbb/global_control.h>
-#include <tbb/task_arena.h>
 
 #include "baker/mesh/ambient_occlusion.h"
 #include "baker/mesh/primitives.h"
@@ -16,6 +14,7 @@
 #include "baker/ops/op_context.h"
 #include "support/mesh_fixtures.h"
 #include "support/op_harness.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -102,13 +101,13 @@ TEST(MeshAo, ResultsDoNotDependOnTheThreadCount) {
   for (glm::vec3& p : bumpy.positions) p.y = 0.3f * std::sin(3.0f * p.x) * std::cos(2.0f * p.z);
   const Mesh roof = roof_plane(0.6f);
   // Four threads even on a machine with fewer cores.
-  tbb::global_control allow(tbb::global_control::max_allowed_parallelism, 4);
   for (bool streams : {true, false}) {
     std::vector<float> one, four;
-    tbb::task_arena(1).execute(
-        [&] { one = kiln::vertex_ambient_occlusion(bumpy, {&roof}, options(streams, 2.0f)); });
-    tbb::task_arena(4).execute(
-        [&] { four = kiln::vertex_ambient_occlusion(bumpy, {&roof}, options(streams, 2.0f)); });
+    kiln::test::on_threads(
+        1, [&] { one = kiln::vertex_ambient_occlusion(bumpy, {&roof}, options(streams, 2.0f)); });
+    kiln::test::on_threads(kiln::test::kManyThreads, [&] {
+      four = kiln::vertex_ambient_occlusion(bumpy, {&roof}, options(streams, 2.0f));
+    });
     ASSERT_EQ(one.size(), four.size());
     EXPECT_EQ(std::memcmp(one.data(), four.data(), one.size() * sizeof(float)), 0);
     size_t partly = 0;

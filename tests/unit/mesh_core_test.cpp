@@ -5,7 +5,6 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <tbb/global_control.h>
 
 #include "baker/mesh/adjacency.h"
 #include "baker/mesh/compact.h"
@@ -13,6 +12,7 @@
 #include "baker/mesh/primitives.h"
 #include "baker/mesh/validate.h"
 #include "baker/mesh/walker.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -216,12 +216,9 @@ TEST(MeshAdjacency, MatchesBruteForceOnAMessyMesh) {
 
 TEST(MeshAdjacency, IndependentOfThreadCount) {
   const Mesh m = grid(300, 200);
-  const Adjacency many = kiln::build_adjacency(m);
-  Adjacency one;
-  {
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
-    one = kiln::build_adjacency(m);
-  }
+  const Adjacency many =
+      kiln::test::on_threads(kiln::test::kManyThreads, [&] { return kiln::build_adjacency(m); });
+  const Adjacency one = kiln::test::on_threads(1, [&] { return kiln::build_adjacency(m); });
   EXPECT_EQ(one.opposite, many.opposite);
   EXPECT_EQ(one.corner_edge, many.corner_edge);
   EXPECT_EQ(one.edge_corner, many.edge_corner);

@@ -4,7 +4,6 @@
 #include <variant>
 
 #include <gtest/gtest.h>
-#include <tbb/global_control.h>
 
 #include "baker/mesh/adjacency.h"
 #include "baker/mesh/face_geometry.h"
@@ -12,6 +11,7 @@
 #include "baker/mesh/normals.h"
 #include "baker/mesh/primitives.h"
 #include "support/op_harness.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -133,12 +133,9 @@ TEST(MeshNormals, IndependentOfThreadCount) {
   Mesh m = kiln::make_sphere(1.0f, 64, 32);
   for (size_t v = 0; v < m.vertex_count(); ++v)
     m.positions[v] *= 1.0f + 0.1f * std::sin(float(v) * 0.7f);
-  const std::vector<glm::vec3> many = smooth(m, 40.0f);
-  std::vector<glm::vec3> one;
-  {
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
-    one = smooth(m, 40.0f);
-  }
+  const std::vector<glm::vec3> many =
+      kiln::test::on_threads(kiln::test::kManyThreads, [&] { return smooth(m, 40.0f); });
+  const std::vector<glm::vec3> one = kiln::test::on_threads(1, [&] { return smooth(m, 40.0f); });
   EXPECT_EQ(one, many);
 }
 

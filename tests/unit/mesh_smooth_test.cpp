@@ -5,7 +5,6 @@
 #include <variant>
 
 #include <gtest/gtest.h>
-#include <tbb/global_control.h>
 
 #include "baker/mesh/adjacency.h"
 #include "baker/mesh/normals.h"
@@ -15,6 +14,7 @@
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 #include "support/op_harness.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -158,12 +158,10 @@ TEST(MeshSmooth, NormalsAreTheCoreSmoothNormalsAcrossEveryEdge) {
 
 TEST(MeshSmooth, SameOutputOnOneThreadAsOnMany) {
   const Mesh sphere = kiln::make_sphere(1.0f, 128, 64);
-  const auto a = run_smooth(sphere, {{"iterations", 5}});
-  std::shared_ptr<Mesh> b;
-  {
-    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-    b = run_smooth(sphere, {{"iterations", 5}});
-  }
+  const auto a = kiln::test::on_threads(kiln::test::kManyThreads, [&] {
+    return run_smooth(sphere, {{"iterations", 5}});
+  });
+  const auto b = kiln::test::on_threads(1, [&] { return run_smooth(sphere, {{"iterations", 5}}); });
   EXPECT_EQ(a->positions, b->positions);
   EXPECT_EQ(a->corner_normal, b->corner_normal);
 }

@@ -11,7 +11,6 @@
 #include <variant>
 
 #include <gtest/gtest.h>
-#include <tbb/global_control.h>
 
 #include "baker/mesh/face_geometry.h"
 #include "baker/mesh/primitives.h"
@@ -19,6 +18,7 @@
 #include "baker/ops/registry.h"
 #include "support/mesh_fixtures.h"
 #include "support/op_harness.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -316,12 +316,10 @@ TEST(MeshSubdivide, RefusesMoreFacesThan32BitIndicesAllowWhateverTheLimit) {
 
 TEST(MeshSubdivide, SameOutputOnOneThreadAsOnMany) {
   Mesh cube = kiln::make_cube(glm::vec3(1.0f), glm::ivec3(40));
-  const auto a = run_subdivide(cube, {{"levels", 2}});
-  std::shared_ptr<Mesh> b;
-  {
-    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-    b = run_subdivide(cube, {{"levels", 2}});
-  }
+  const auto a = kiln::test::on_threads(kiln::test::kManyThreads, [&] {
+    return run_subdivide(cube, {{"levels", 2}});
+  });
+  const auto b = kiln::test::on_threads(1, [&] { return run_subdivide(cube, {{"levels", 2}}); });
   EXPECT_EQ(a->positions, b->positions);
   EXPECT_EQ(a->corner_normal, b->corner_normal);
   EXPECT_EQ(a->corner_uv0, b->corner_uv0);

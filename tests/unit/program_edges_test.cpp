@@ -9,11 +9,11 @@
 #include <utility>
 #include <vector>
 
-#include <tbb/global_control.h>
 
 #include "baker/mesh/primitives.h"
 #include "packer/program_edges.h"
 #include "support/geobuffer_reading.h"
+#include "support/threads.h"
 
 namespace kiln {
 namespace {
@@ -155,15 +155,14 @@ TEST(ProgramFinns, CubeHasTheOutlineEdgesPlusUnitSmoothVertexNormals) {
 }
 
 std::vector<GeoBuffer> finns_with_threads(const Mesh& m, int threads) {
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
-  return build_finns(m, {});
+  return kiln::test::on_threads(threads, [&] { return build_finns(m, {}); });
 }
 
 TEST(ProgramFinns, SameBytesWhateverTheThreadCount) {
   Mesh m = make_sphere(1.0f, 96, 64);
   for (size_t f = 0; f < m.face_count(); f += 7) m.face_material[f] = 1;
   const std::vector<GeoBuffer> one = finns_with_threads(m, 1);
-  const std::vector<GeoBuffer> many = finns_with_threads(m, 4);
+  const std::vector<GeoBuffer> many = finns_with_threads(m, kiln::test::kManyThreads);
   ASSERT_EQ(one.size(), 2u);
   ASSERT_EQ(many.size(), 2u);
   for (size_t i = 0; i < one.size(); ++i) {

@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-#include <tbb/global_control.h>
 
 #include "baker/mesh/primitives.h"
 #include "packer/program_shadow.h"
 #include "support/geobuffer_reading.h"
+#include "support/threads.h"
 
 namespace kiln {
 namespace {
@@ -162,14 +162,13 @@ TEST(ProgramShadow, IndexWidthFollowsTwiceTheVertexCount) {
 }
 
 std::vector<GeoBuffer> shadow_with_threads(const Mesh& m, int threads) {
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
-  return build_shadow(m, {});
+  return kiln::test::on_threads(threads, [&] { return build_shadow(m, {}); });
 }
 
 TEST(ProgramShadow, SameBytesWhateverTheThreadCount) {
   const Mesh m = make_torus(2, 0.5f, 48, 96, 0, 360);
   const GeoBuffer one = shadow_with_threads(m, 1).at(0);
-  const GeoBuffer many = shadow_with_threads(m, 4).at(0);
+  const GeoBuffer many = shadow_with_threads(m, kiln::test::kManyThreads).at(0);
   EXPECT_EQ(one.vertices, many.vertices);
   EXPECT_EQ(one.indices, many.indices);
   ASSERT_EQ(one.streams.size(), many.streams.size());

@@ -6,13 +6,13 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <tbb/task_arena.h>
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 #include "baker/texture/blur.h"
 #include "support/op_harness.h"
 #include "support/texture_fixtures.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -158,9 +158,10 @@ TEST(Blur, WrapAndClampDifferOnlyNearEdges) {
 
 TEST(Blur, IndependentOfThreadCount) {
   const Texture t = random_texture(131, 97, 23);  // not multiples of the block sizes
-  const Texture parallel = blurred(t, 5.5f, 3.25f, 3, Edges::wrap);
-  Texture serial;
-  tbb::task_arena(1).execute([&] { serial = blurred(t, 5.5f, 3.25f, 3, Edges::wrap); });
+  const Texture parallel = kiln::test::on_threads(
+      kiln::test::kManyThreads, [&] { return blurred(t, 5.5f, 3.25f, 3, Edges::wrap); });
+  const Texture serial =
+      kiln::test::on_threads(1, [&] { return blurred(t, 5.5f, 3.25f, 3, Edges::wrap); });
   EXPECT_EQ(parallel.rgba, serial.rgba);
 }
 

@@ -7,13 +7,13 @@
 #include <variant>
 
 #include <gtest/gtest.h>
-#include <tbb/task_arena.h>
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 #include "baker/texture/color_ops.h"
 #include "support/op_harness.h"
 #include "support/texture_fixtures.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -142,8 +142,8 @@ TEST(Hscb, IndependentOfThreadCount) {
   const Texture t = random_texture(133, 71, 8);
   const HscbParams p{37.0f, 1.7f, 1.3f, -0.1f};
   Texture one, two;
-  tbb::task_arena(1).execute([&] { one = hscb(t, p); });
-  tbb::task_arena(2).execute([&] { two = hscb(t, p); });
+  kiln::test::on_threads(1, [&] { one = hscb(t, p); });
+  kiln::test::on_threads(kiln::test::kManyThreads, [&] { two = hscb(t, p); });
   EXPECT_EQ(one.rgba, two.rgba);
 }
 

@@ -8,13 +8,13 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <tbb/task_arena.h>
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 #include "baker/texture/combine.h"
 #include "support/op_harness.h"
 #include "support/texture_fixtures.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -137,8 +137,8 @@ TEST(Merge, IndependentOfThreadCount) {
   const Texture a = random_texture(131, 67, 13), b = random_texture(131, 67, 14);
   for (MergeMode m : kAllModes) {
     Texture one, two;
-    tbb::task_arena(1).execute([&] { one = merged(a, b, m); });
-    tbb::task_arena(2).execute([&] { two = merged(a, b, m); });
+    kiln::test::on_threads(1, [&] { one = merged(a, b, m); });
+    kiln::test::on_threads(kiln::test::kManyThreads, [&] { two = merged(a, b, m); });
     EXPECT_EQ(one.rgba, two.rgba) << int(m);
   }
 }

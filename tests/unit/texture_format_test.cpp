@@ -7,7 +7,6 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <tbb/task_arena.h>
 
 #include "baker/texture/mips.h"
 #include "formats/pack/pack_chunks.h"
@@ -16,6 +15,7 @@
 #include "packer/pack_records.h"
 #include "support/op_harness.h"
 #include "support/texture_fixtures.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -131,8 +131,8 @@ TEST(MipChain, SameBytesForAnyThreadCount) {
   Texture base = checkerboard(301, 77);
   for (size_t i = 0; i < base.rgba.size(); ++i) base.rgba[i] = uint16_t(base.rgba[i] ^ (i * 7919));
   std::vector<Texture> one, two;
-  tbb::task_arena(1).execute([&] { one = kiln::mip_chain(base, true); });
-  tbb::task_arena(2).execute([&] { two = kiln::mip_chain(base, true); });
+  kiln::test::on_threads(1, [&] { one = kiln::mip_chain(base, true); });
+  kiln::test::on_threads(kiln::test::kManyThreads, [&] { two = kiln::mip_chain(base, true); });
   ASSERT_EQ(one.size(), two.size());
   for (size_t k = 0; k < one.size(); ++k) EXPECT_EQ(one[k].rgba, two[k].rgba) << k;
 }

@@ -5,13 +5,13 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <tbb/task_arena.h>
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
 #include "baker/texture/perlin.h"
 #include "support/op_harness.h"
 #include "support/texture_fixtures.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -192,9 +192,9 @@ TEST(PerlinTexture, LerpsBetweenTheColours) {
 TEST(PerlinTexture, IndependentOfThreadCount) {
   PerlinParams p = small_params();
   p.height = 203;  // not a multiple of the row grain
-  const Texture parallel = kiln::perlin_texture(p);
-  Texture serial;
-  tbb::task_arena(1).execute([&] { serial = kiln::perlin_texture(p); });
+  const Texture parallel =
+      kiln::test::on_threads(kiln::test::kManyThreads, [&] { return kiln::perlin_texture(p); });
+  const Texture serial = kiln::test::on_threads(1, [&] { return kiln::perlin_texture(p); });
   EXPECT_EQ(parallel.rgba, serial.rgba);
 }
 

@@ -9,7 +9,6 @@
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
-#include <tbb/task_arena.h>
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
@@ -17,6 +16,7 @@
 #include "baker/texture/text.h"
 #include "support/op_harness.h"
 #include "support/temp_dir.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -105,8 +105,8 @@ TEST(Text, IndependentOfThreadCount) {
   kiln::TextParams p;
   p.font = kFont;
   Texture a, b;
-  tbb::task_arena(1).execute([&] { a = kiln::render_text_texture(p); });
-  tbb::task_arena(2).execute([&] { b = kiln::render_text_texture(p); });
+  kiln::test::on_threads(1, [&] { a = kiln::render_text_texture(p); });
+  kiln::test::on_threads(kiln::test::kManyThreads, [&] { b = kiln::render_text_texture(p); });
   EXPECT_EQ(a.rgba, b.rgba);
 }
 

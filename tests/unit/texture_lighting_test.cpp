@@ -6,7 +6,6 @@
 #include <variant>
 
 #include <gtest/gtest.h>
-#include <tbb/task_arena.h>
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
@@ -15,6 +14,7 @@
 #include "baker/texture/sharpen.h"
 #include "support/op_harness.h"
 #include "support/texture_fixtures.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -146,8 +146,8 @@ TEST(Normals, RedSourceIgnoresGreenAndBlue) {
 TEST(Normals, IndependentOfThreadCount) {
   const Texture t = random_texture(97, 131, 8);
   Texture a, b;
-  tbb::task_arena(1).execute([&] { a = kiln::height_to_normals(t, {}); });
-  tbb::task_arena(2).execute([&] { b = kiln::height_to_normals(t, {}); });
+  kiln::test::on_threads(1, [&] { a = kiln::height_to_normals(t, {}); });
+  kiln::test::on_threads(kiln::test::kManyThreads, [&] { b = kiln::height_to_normals(t, {}); });
   EXPECT_EQ(a.rgba, b.rgba);
 }
 
@@ -301,8 +301,10 @@ TEST(Sharpen, IncreasesContrastAtAnEdgeAndKeepsAlpha) {
 TEST(Sharpen, IndependentOfThreadCount) {
   const Texture t = random_texture(77, 53, 12);
   Texture a = t, b = t;
-  tbb::task_arena(1).execute([&] { kiln::sharpen_texture(a, {1.5f, 2.5f, kiln::Edges::wrap}); });
-  tbb::task_arena(2).execute([&] { kiln::sharpen_texture(b, {1.5f, 2.5f, kiln::Edges::wrap}); });
+  kiln::test::on_threads(1, [&] { kiln::sharpen_texture(a, {1.5f, 2.5f, kiln::Edges::wrap}); });
+  kiln::test::on_threads(kiln::test::kManyThreads, [&] {
+    kiln::sharpen_texture(b, {1.5f, 2.5f, kiln::Edges::wrap});
+  });
   EXPECT_EQ(a.rgba, b.rgba);
 }
 

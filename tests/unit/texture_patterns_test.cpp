@@ -8,7 +8,6 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <tbb/task_arena.h>
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
@@ -19,6 +18,7 @@
 #include "baker/texture/gradient.h"
 #include "support/op_harness.h"
 #include "support/texture_fixtures.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -52,8 +52,8 @@ void expect_flat_pieces_tile(const Texture& t, const std::string& what) {
 template <class F>
 void expect_thread_independent(F make) {
   Texture one, two;
-  tbb::task_arena(1).execute([&] { one = make(); });
-  tbb::task_arena(2).execute([&] { two = make(); });
+  kiln::test::on_threads(1, [&] { one = make(); });
+  kiln::test::on_threads(kiln::test::kManyThreads, [&] { two = make(); });
   EXPECT_EQ(one.rgba, two.rgba);
 }
 

@@ -10,7 +10,6 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <tbb/task_arena.h>
 
 #include "baker/ops/op_context.h"
 #include "baker/ops/registry.h"
@@ -19,6 +18,7 @@
 #include "baker/texture/warp.h"
 #include "support/op_harness.h"
 #include "support/texture_fixtures.h"
+#include "support/threads.h"
 
 namespace {
 
@@ -157,8 +157,8 @@ TEST(Transform, IndependentOfThreadCount) {
   p.scale = {1.3f, 0.7f};
   p.offset = {0.1f, -0.2f};
   Texture one, two;
-  tbb::task_arena(1).execute([&] { one = transformed(t, p); });
-  tbb::task_arena(2).execute([&] { two = transformed(t, p); });
+  kiln::test::on_threads(1, [&] { one = transformed(t, p); });
+  kiln::test::on_threads(kiln::test::kManyThreads, [&] { two = transformed(t, p); });
   EXPECT_EQ(one.rgba, two.rgba);
 }
 
@@ -224,8 +224,8 @@ TEST(Distort, IndependentOfThreadCount) {
   const Texture map = random_texture(40, 30, 13);
   const kiln::DistortParams p{6.5f, Edges::clamp, SampleFilter::bilinear};
   Texture one, two;
-  tbb::task_arena(1).execute([&] { one = kiln::distort_texture(t, map, p); });
-  tbb::task_arena(2).execute([&] { two = kiln::distort_texture(t, map, p); });
+  kiln::test::on_threads(1, [&] { one = kiln::distort_texture(t, map, p); });
+  kiln::test::on_threads(kiln::test::kManyThreads, [&] { two = kiln::distort_texture(t, map, p); });
   EXPECT_EQ(one.rgba, two.rgba);
 }
 
@@ -272,8 +272,8 @@ TEST(Twirl, ZeroAngleIsIdentityAndThreadCountDoesNotMatter) {
   EXPECT_EQ(kiln::twirl_texture(t, p).rgba, t.rgba);
   p.angle = 123.0f;
   Texture one, two;
-  tbb::task_arena(1).execute([&] { one = kiln::twirl_texture(t, p); });
-  tbb::task_arena(2).execute([&] { two = kiln::twirl_texture(t, p); });
+  kiln::test::on_threads(1, [&] { one = kiln::twirl_texture(t, p); });
+  kiln::test::on_threads(kiln::test::kManyThreads, [&] { two = kiln::twirl_texture(t, p); });
   EXPECT_EQ(one.rgba, two.rgba);
 }
 
