@@ -1,4 +1,5 @@
-# kiln in a container: builds on Debian 12 from packages.txt, runs the tests
+# kiln in a container: builds on Debian 12 from packages.txt and
+# packages-test.txt, runs the tests
 # during the build, and ends in an image whose entrypoint is `kiln`:
 #   docker build -t kiln .
 #   docker run --rm -v "$PWD:/w" kiln bake /w/assets/demo/demo.kiln.json --root /w/assets -o /w/out

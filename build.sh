@@ -1,8 +1,8 @@
 #!/bin/bash
 # kiln's one entry point for newcomers and CI:
-#   ./build.sh bake   install what is missing, build, bake assets/demo into out/
-#   ./build.sh test   install what is missing, build with sanitizers, run every test and fuzzer
-#   ./build.sh build  install what is missing and build only
+#   ./build.sh bake   install what baking needs, build kiln alone, bake assets/demo into out/
+#   ./build.sh test   install everything, build with sanitizers, run every test and fuzzer
+#   ./build.sh build  install everything and build kiln with its tests and benchmarks
 set -euo pipefail
 cd "$(dirname "$0")"
 BUILD_DIR=${BUILD_DIR:-build}
@@ -12,8 +12,17 @@ deps() { tools/install-deps; }
 
 build() {
   deps
-  cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release
+  cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DKILN_BUILD_TESTS=ON
   cmake --build "$BUILD_DIR" -j "$JOBS"
+}
+
+# A newcomer's first bake: only the packages and build steps the kiln binary
+# needs, no test frameworks, browser or Node.js, so it is ready in minutes.
+# `./build.sh build` later adds the tests to the same folder.
+build_kiln() {
+  tools/install-deps --bake
+  cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DKILN_BUILD_TESTS=OFF
+  cmake --build "$BUILD_DIR" -j "$JOBS" --target kiln
 }
 
 # The test build: clang with AddressSanitizer and UndefinedBehaviorSanitizer on
@@ -50,7 +59,7 @@ fuzz() {
 case "${1:-}" in
   build) build ;;
   bake)
-    build
+    build_kiln
     "$BUILD_DIR/kiln" bake assets/demo/demo.kiln.json --root assets -o out
     ;;
   test)

@@ -1,12 +1,12 @@
 # Finds every dependency kiln uses, all from Debian 12 packages. A missing one
 # stops the configure step with the name of the Debian package to install
-# (the full list is in packages.txt).
+# (the full list is in packages.txt, the tests' in packages-test.txt).
 
 macro(kiln_require found pkg what)
   if(NOT ${found})
     message(FATAL_ERROR
       "kiln: ${what} not found. Install the Debian package: apt-get install ${pkg}\n"
-      "(or run tools/install-deps, which installs everything in packages.txt)")
+      "(or run tools/install-deps, which installs everything in packages.txt and packages-test.txt)")
   endif()
 endmacro()
 

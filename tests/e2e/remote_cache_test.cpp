@@ -100,7 +100,7 @@ class Nginx {
     for (const char* p : {"/usr/sbin/nginx", "/usr/local/sbin/nginx", "/usr/bin/nginx"})
       if (::access(p, X_OK) == 0) binary = p;
     ASSERT_FALSE(binary.empty()) << "nginx is not installed; the remote cache tests need it: "
-                                    "apt-get install nginx (it is in packages.txt)";
+                                    "apt-get install nginx (it is in packages-test.txt)";
     const std::string d = dir_.path().string();
     const std::string conf = d + "/nginx.conf", log = d + "/error.log";
     pid_ = ::fork();
