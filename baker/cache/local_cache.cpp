@@ -319,9 +319,15 @@ void LocalCache::after_put(uint64_t file_bytes) {
     } else {
       usage_bytes_ += file_bytes;
     }
+    put_since_scan_ += file_bytes;
     over = usage_bytes_ > max_bytes_;
   }
-  if (over) prune_locked(evict_target(), false);
+  if (!over) return;
+  // Wanted before trying: either this thread gets to prune, or the one that
+  // holds prune_mutex_ sees the wish after it lets go and prunes again.
+  prune_wanted_ = true;
+  while (prune_wanted_.exchange(false))
+    if (!prune_locked(evict_target(), false)) return;
 }
 
 uint64_t LocalCache::evict_target() const {
@@ -478,6 +484,10 @@ std::optional<CacheRemoved> LocalCache::prune_locked(uint64_t max_bytes, bool wa
     return std::nullopt;
   }
   CacheRemoved removed;
+  {
+    std::lock_guard<std::mutex> usage(usage_mutex_);
+    put_since_scan_ = 0;
+  }
   Listing l = list(true, &removed);
   uint64_t total = l.bytes;
   if (total > max_bytes) {
@@ -503,7 +513,12 @@ std::optional<CacheRemoved> LocalCache::prune_locked(uint64_t max_bytes, bool wa
   }
   std::lock_guard<std::mutex> usage(usage_mutex_);
   usage_known_ = true;
-  usage_bytes_ = total;
+  // What the scan missed may be counted twice: an estimate on the high side
+  // only prunes a little early.
+  usage_bytes_ = total + put_since_scan_;
+  // Puts during the scan may have filled it again; entries that cannot be
+  // removed alone must not make the pruning thread loop.
+  if (put_since_scan_ > 0 && usage_bytes_ > max_bytes_) prune_wanted_ = true;
   return removed;
 }
 

@@ -166,9 +166,16 @@ class LocalCache final : public CacheStore {
   std::mutex usage_mutex_;
   bool usage_known_ = false;
   uint64_t usage_bytes_ = 0;
+  // Bytes put since the running prune began its scan: the scan may have
+  // missed them, so they are added to its total rather than lost.
+  uint64_t put_since_scan_ = 0;
   // Held while this cache prunes or clears, so that the threads whose puts
   // find another already evicting skip at once; flock excludes the rest.
   std::mutex prune_mutex_;
+  // Set by a put that found the cache over its size; the thread that prunes
+  // looks again once it is done, so a put made while it pruned cannot leave
+  // the cache over its size with nobody evicting.
+  std::atomic<bool> prune_wanted_{false};
 };
 
 }  // namespace kiln
