@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <set>
 #include <string>
@@ -99,6 +100,14 @@ struct ExportReport {
   PreviewBounds bounds;  // mesh exports
 };
 
+// When a stage of a bake ran: milliseconds since the bake began. Stages may
+// overlap (exports are built while other ops still run).
+struct StageSpan {
+  double begin = 0.0;
+  double end = 0.0;
+  double ms() const { return end - begin; }
+};
+
 struct BakeReport {
   std::string project;  // project name
   std::filesystem::path file;
@@ -118,6 +127,12 @@ struct BakeReport {
   size_t peak_bytes = 0;
   int threads = 0;  // the threads the bake ran on (BakeOptions::threads, else the cores)
   double ms = 0.0;
+  // The stages that ran, by name: "prepare" (load, check, cache replay),
+  // "evaluate" (first op start to last op end), "exports" (programs,
+  // GeoBuffers, previews, PNGs: first export begun to last done), "encode"
+  // (pack and scene) and "write" (staging and renames).
+  std::map<std::string, StageSpan> stages;
+  size_t preview_meshes_encoded = 0;  // each mesh export's preview mesh, at most once a bake
 };
 
 // The nodes a bake of `graph` evaluates: every export's mesh or texture and

@@ -65,7 +65,7 @@ Hash128 output_bundle_key(const Graph& graph, const std::string& project_name,
 Hash128 export_entry_key(const Graph& graph, size_t export_index, const BakeOptions& opts) {
   const ResolvedExport& x = graph.exports.at(export_index);
   Hasher h;
-  h.add("kiln export 1 " KILN_VERSION);
+  h.add("kiln export 2 " KILN_VERSION);
   add_preview_options(h, opts);
   add_export(h, graph, x);
   // Previews name the op they show.
@@ -73,25 +73,73 @@ Hash128 export_entry_key(const Graph& graph, size_t export_index, const BakeOpti
   return h.finish();
 }
 
+namespace {
+
+json vec3_json(const glm::vec3& v) {
+  return {v.x, v.y, v.z};
+}
+
+glm::vec3 vec3_from(const json& j) {
+  return {j.at(0).get<float>(), j.at(1).get<float>(), j.at(2).get<float>()};
+}
+
+json preview_mesh_json(const PreviewMesh& m) {
+  const GltfEncodedMesh& e = *m.encoded;
+  return {{"primitives", e.primitives},
+          {"accessors", e.accessors},
+          {"views", e.views},
+          {"materials", e.materials},
+          {"node_translation", e.node_translation},
+          {"node_scale", e.node_scale},
+          {"draco", e.draco},
+          {"bytes", e.bytes.size()},
+          {"slots", m.slots},
+          {"lines", m.lines},
+          {"min", vec3_json(m.bounds_min)},
+          {"max", vec3_json(m.bounds_max)}};
+}
+
+// Throws (nlohmann's exceptions) for JSON that is not a preview mesh.
+PreviewMesh preview_mesh_from(const json& j, std::span<const uint8_t> bytes) {
+  auto e = std::make_shared<GltfEncodedMesh>();
+  e->primitives = j.at("primitives");
+  e->accessors = j.at("accessors");
+  e->views = j.at("views");
+  e->materials = j.at("materials").get<std::vector<int>>();
+  e->node_translation = j.at("node_translation");
+  e->node_scale = j.at("node_scale");
+  e->draco = j.at("draco").get<bool>();
+  e->bytes.assign(bytes.begin(), bytes.end());
+  if (!e->primitives.is_array() || e->materials.size() != e->primitives.size())
+    throw std::runtime_error("a preview mesh's primitives do not match its materials");
+  PreviewMesh m;
+  m.encoded = std::move(e);
+  m.slots = j.at("slots").get<std::vector<int>>();
+  m.lines = j.at("lines").get<std::vector<bool>>();
+  if (m.slots.size() != m.encoded->primitives.size() || m.lines.size() != m.slots.size())
+    throw std::runtime_error("a preview mesh's slots do not match its primitives");
+  m.bounds_min = vec3_from(j.at("min"));
+  m.bounds_max = vec3_from(j.at("max"));
+  return m;
+}
+
+}  // namespace
+
 std::vector<uint8_t> encode_export_entry(const ExportEntry& entry) {
   std::vector<std::vector<uint8_t>> chunks;
   for (const GeoBuffer& g : entry.geobuffers) chunks.push_back(encode_geobuffer(g));
   json meta;
   meta["geobuffers"] = json::array();
-  size_t rest = 0;
+  size_t rest = entry.preview.encoded->bytes.size();
   for (const std::vector<uint8_t>& c : chunks) {
     meta["geobuffers"].push_back(c.size());
     rest += c.size();
   }
-  meta["files"] = json::array();
-  for (const GltfFile& f : entry.files) {
-    meta["files"].push_back({f.name, f.bytes.size()});
-    rest += f.bytes.size();
-  }
-  meta["bounds"] = bounds_to_json(entry.bounds);
+  meta["preview"] = preview_mesh_json(entry.preview);
   std::vector<uint8_t> out = begin_json_headed(meta, rest);
   for (const std::vector<uint8_t>& c : chunks) out.insert(out.end(), c.begin(), c.end());
-  for (const GltfFile& f : entry.files) out.insert(out.end(), f.bytes.begin(), f.bytes.end());
+  const std::vector<uint8_t>& bytes = entry.preview.encoded->bytes;
+  out.insert(out.end(), bytes.begin(), bytes.end());
   return out;
 }
 
@@ -111,16 +159,9 @@ std::optional<ExportEntry> decode_export_entry(std::span<const uint8_t> bytes, s
     };
     for (const json& g : meta.at("geobuffers"))
       e.geobuffers.push_back(decode_geobuffer(take(g.get<uint64_t>())));
-    for (const json& f : meta.at("files")) {
-      GltfFile file{f.at(0).get<std::string>(), {}};
-      if (!is_plain_file_name(file.name))
-        throw std::runtime_error("a file name is not a plain name");
-      std::span<const uint8_t> part = take(f.at(1).get<uint64_t>());
-      file.bytes.assign(part.begin(), part.end());
-      e.files.push_back(std::move(file));
-    }
+    const json& preview = meta.at("preview");
+    e.preview = preview_mesh_from(preview, take(preview.at("bytes").get<uint64_t>()));
     if (at != blobs.size()) throw std::runtime_error("bytes after the last part");
-    e.bounds = bounds_from_json(meta.at("bounds"));
   } catch (const std::exception& x) {
     why = x.what();
     return std::nullopt;

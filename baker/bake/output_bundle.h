@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "baker/bake/bake.h"
+#include "baker/bake/preview.h"
 #include "formats/gltf/gltf_writer.h"
 #include "packer/geobuffer.h"
 
@@ -50,12 +51,10 @@ Hash128 output_bundle_key(const Graph& graph, const std::string& project_name,
 std::vector<uint8_t> encode_output_bundle(const OutputBundle& bundle);
 std::optional<OutputBundle> decode_output_bundle(std::span<const uint8_t> bytes, std::string& why);
 
-// One mesh export's GeoBuffers, preview files and bounds.
+// One mesh export's GeoBuffers and encoded preview mesh.
 struct ExportEntry {
   std::vector<GeoBuffer> geobuffers;
-  std::vector<GltfFile>
-      files;  // the .glb (and .gltf files), named relative to the output directory
-  PreviewBounds bounds;
+  PreviewMesh preview;
 };
 
 // The cache key of mesh export `export_index`: kiln's version, the preview
@@ -63,7 +62,8 @@ struct ExportEntry {
 // its materials' content hashes. Equal keys give equal entries.
 Hash128 export_entry_key(const Graph& graph, size_t export_index, const BakeOptions& opts);
 
-// Bytes of an entry (GeoBuffers as pack chunks), and back; nullopt with `why`
+// Bytes of an entry (GeoBuffers as pack chunks, the preview mesh as its
+// glTF JSON and bytes), and back; nullopt with `why`
 // for bytes that are not one.
 std::vector<uint8_t> encode_export_entry(const ExportEntry& entry);
 std::optional<ExportEntry> decode_export_entry(std::span<const uint8_t> bytes, std::string& why);

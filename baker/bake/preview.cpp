@@ -300,14 +300,18 @@ int PreviewBuilder::material_for(const Material* m, bool lines) {
   return it->second;
 }
 
-void PreviewBuilder::add(const PreviewSource& source) {
+// What a viewer's users need to trace a mesh back to its export and op.
+static nlohmann::json preview_extras(const PreviewSource& source) {
+  return {{"program", source.program}, {"op", source.op_id}, {"op_hash", source.op_hash}};
+}
+
+GltfMesh preview_gltf_mesh(const PreviewSource& source) {
   GltfMesh mesh;
   mesh.name = source.name;
-  mesh.extras = {{"program", source.program}, {"op", source.op_id}, {"op_hash", source.op_hash}};
+  mesh.extras = preview_extras(source);
   const std::string& program = source.program;
+  const ProgramKind* kind = find_program_kind(program);
   for (const GeoBuffer& gb : *source.geobuffers) {
-    const Material* material =
-        gb.material < source.materials.size() ? source.materials[gb.material] : nullptr;
     GltfPrimitive p;
     if (program == "sprites" || program == "trees")
       p = quad_primitive(gb, program == "trees");
@@ -320,19 +324,51 @@ void PreviewBuilder::add(const PreviewSource& source) {
     else
       p = surface_primitive(gb, source.mesh_has_tangents);
     if (p.indices.empty()) continue;
-    const ProgramKind* kind = find_program_kind(program);
-    p.material = kind && !kind->shaded ? -1 : material_for(material, p.mode == GltfMode::lines);
-    const bool normal_mapped = p.material >= 0 && doc_.materials[p.material].normal_image >= 0;
+    const bool unshaded = kind && !kind->shaded;
+    p.material =
+        unshaded || gb.material >= source.materials.size() || !source.materials[gb.material]
+            ? -1
+            : int(gb.material);
+    // Lines show a factors-only copy of a textured material: no normal map.
+    const bool normal_mapped = p.material >= 0 && p.mode == GltfMode::triangles &&
+                               source.materials[size_t(p.material)]->normal;
     if (!normal_mapped)
       p.tangents.clear();
     else if (p.tangents.empty() && !p.normals.empty())
       p.tangents = preview_tangents(p);
-    for (const glm::vec3& v : p.positions) {
-      lo_ = glm::min(lo_, v);
-      hi_ = glm::max(hi_, v);
-    }
     mesh.primitives.push_back(std::move(p));
   }
+  return mesh;
+}
+
+PreviewMesh encode_preview_mesh(const PreviewSource& source, const GltfWriteOptions& options) {
+  const GltfMesh mesh = preview_gltf_mesh(source);
+  PreviewMesh out;
+  for (const GltfPrimitive& p : mesh.primitives) {
+    for (const glm::vec3& v : p.positions) {
+      out.bounds_min = glm::min(out.bounds_min, v);
+      out.bounds_max = glm::max(out.bounds_max, v);
+    }
+    out.slots.push_back(p.material);
+    out.lines.push_back(p.mode == GltfMode::lines);
+  }
+  out.encoded = std::make_shared<const GltfEncodedMesh>(
+      encode_gltf_mesh(mesh, source.materials.size(), options));
+  return out;
+}
+
+void PreviewBuilder::add(const PreviewSource& source, const PreviewMesh& preview) {
+  GltfMesh mesh;
+  mesh.name = source.name;
+  mesh.extras = preview_extras(source);
+  mesh.encoded = preview.encoded;
+  for (size_t k = 0; k < preview.slots.size(); ++k)
+    mesh.encoded_materials.push_back(
+        preview.slots[k] < 0
+            ? -1
+            : material_for(source.materials.at(size_t(preview.slots[k])), preview.lines[k]));
+  lo_ = glm::min(lo_, preview.bounds_min);
+  hi_ = glm::max(hi_, preview.bounds_max);
   GltfNode node;
   node.name = source.name;
   node.extras = mesh.extras;

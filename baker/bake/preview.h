@@ -3,8 +3,11 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
+
+#include <limits>
 
 #include <glm/glm.hpp>
 
@@ -27,6 +30,29 @@ struct PreviewSource {
   // tangent values real (the packer writes placeholders otherwise).
   bool mesh_has_tangents = false;
 };
+
+// One export's preview mesh, converted from its GeoBuffers and encoded once:
+// the export's own file and the scene both place it as it is.
+struct PreviewMesh {
+  std::shared_ptr<const GltfEncodedMesh> encoded;
+  // Per encoded primitive: the export's material slot it shows (-1: none, as
+  // for unshaded programs), and whether it is drawn as lines.
+  std::vector<int> slots;
+  std::vector<bool> lines;
+  // Bounds of its positions (min > max when it has none).
+  glm::vec3 bounds_min{std::numeric_limits<float>::max()};
+  glm::vec3 bounds_max{std::numeric_limits<float>::lowest()};
+};
+
+// The glTF mesh of `source`, named after the export with its program and op
+// in extras (see PreviewBuilder for what each program shows): one primitive
+// per GeoBuffer with geometry, whose `material` is the export's slot it shows
+// (-1: none). Throws std::runtime_error when a GeoBuffer lacks what its
+// program must have (a position, a sprite's center).
+GltfMesh preview_gltf_mesh(const PreviewSource& source);
+
+// preview_gltf_mesh of `source`, encoded.
+PreviewMesh encode_preview_mesh(const PreviewSource& source, const GltfWriteOptions& options);
 
 // PNG bytes of every texture a preview may use, by content hash.
 using PreviewImages = std::map<Hash128, std::vector<uint8_t>>;
@@ -51,9 +77,8 @@ class PreviewBuilder {
   // the builder.
   PreviewBuilder(std::string scene_name, const PreviewImages& images);
 
-  // Adds one export. Throws std::runtime_error when a GeoBuffer lacks what
-  // its program must have (a position, a sprite's center).
-  void add(const PreviewSource& source);
+  // Adds one export, showing `mesh` (encode_preview_mesh of `source`).
+  void add(const PreviewSource& source, const PreviewMesh& mesh);
 
   const GltfDocument& document() const { return doc_; }
 

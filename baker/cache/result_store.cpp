@@ -28,6 +28,10 @@ bool has_stored_result(const LocalCache& cache, const Hash128& op_hash) {
   return cache.contains(kKind, entry_key(op_hash));
 }
 
+bool fetch_stored_result(CacheStore& store, const Hash128& op_hash) {
+  return store.get(kKind, entry_key(op_hash)).has_value();
+}
+
 std::vector<uint8_t> encode_cached_result(const CachedResult& result) {
   nlohmann::json log = nlohmann::json::array();
   for (const OpLogLine& l : result.log) log.push_back({l.param, l.message});

@@ -31,6 +31,10 @@ class StoredResults final : public ResultCache {
 // existence; a damaged entry still says yes).
 bool has_stored_result(const LocalCache& cache, const Hash128& op_hash);
 
+// Whether `store` gives an entry for that result; a remote cache behind a
+// local one (TieredCache) copies it to the local one on the way.
+bool fetch_stored_result(CacheStore& store, const Hash128& op_hash);
+
 // The bytes StoredResults keeps for one result, and back (nullopt when they
 // are not such bytes; `why` says what is wrong).
 std::vector<uint8_t> encode_cached_result(const CachedResult& result);

@@ -22,9 +22,19 @@ int run_explain(const ExplainArgs& a) {
   diags.sort();
   for (const Diagnostic& d : diags.all()) fmt::print(stderr, "{}\n", d.format());
   if (!ok) return 1;
-  LocalCache cache(a.cache_dir.empty() ? default_cache_dir() : std::filesystem::path(a.cache_dir),
-                   kDefaultCacheMaxBytes,
-                   [](const std::string& m) { fmt::print(stderr, "kiln: warning: {}\n", m); });
+  const BakeCaches caches(cache_settings(a.cache), print_cache_warning);
+  if (!caches.local()) {
+    fmt::print(stderr,
+               "kiln: error: explain needs the cache; --no-cache leaves nothing to explain\n");
+    return 2;
+  }
+  const LocalCache& cache = *caches.local();
+  // A result only the remote cache holds is fetched to the local one, where
+  // the bake that follows finds it.
+  auto stored = [&](const Hash128& hash) {
+    return has_stored_result(cache, hash) ||
+           (caches.remote() && fetch_stored_result(*caches.store(), hash));
+  };
 
   // The evaluator's plan, by existence of entries instead of loads: a node
   // found in the cache needs nothing, so its inputs are needed only when
@@ -36,7 +46,7 @@ int run_explain(const ExplainArgs& a) {
     if (reached[n])
       for (size_t in : graph.nodes[n].inputs) reached[in] = 1;
     if (!needed[n]) continue;
-    cached[n] = has_stored_result(cache, graph.nodes[n].hash);
+    cached[n] = stored(graph.nodes[n].hash);
     if (cached[n]) continue;
     for (size_t in : graph.nodes[n].inputs) needed[in] = 1;
   }
@@ -58,7 +68,7 @@ int run_explain(const ExplainArgs& a) {
       j["status"] = "runs";
       ++runs;
       const std::optional<std::vector<uint8_t>> bytes =
-          cache.get("manifest", op_manifest_key(a.project, node.id));
+          caches.local()->get("manifest", op_manifest_key(a.project, node.id));
       nlohmann::json manifest;
       if (bytes) manifest = nlohmann::json::parse(bytes->begin(), bytes->end(), nullptr, false);
       if (!bytes || !manifest.is_object())

@@ -2,6 +2,7 @@
 // loaded from the cache or run, and why it would run.
 #pragma once
 
+#include "baker/cli/bake_args.h"
 #include "baker/cli/input_options.h"
 
 #include <string>
@@ -10,7 +11,7 @@ namespace kiln {
 
 struct ExplainArgs {
   std::string project;
-  std::string cache_dir;  // empty: default_cache_dir()
+  CacheFlags cache;
   bool json = false;
   InputArgs input;
 };

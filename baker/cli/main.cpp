@@ -12,9 +12,7 @@
 
 #include "baker/bake/bake.h"
 #include "baker/bake/shard.h"
-#include "baker/cache/local_cache.h"
-#include "baker/cache/remote_cache.h"
-#include "baker/cache/result_store.h"
+#include "baker/cli/bake_args.h"
 #include "baker/cli/cache_command.h"
 #include "baker/cli/explain.h"
 #include "baker/cli/input_options.h"
@@ -62,20 +60,13 @@ int run_check(const std::vector<std::string>& projects, const InputArgs& input) 
 
 struct BakeArgs {
   std::vector<std::string> projects;
-  std::string out_dir = "out";
-  int threads = 0;
+  OutputArgs output;
+  CacheFlags cache;
   std::string report;
   bool quiet = false;
   bool verbose = false;
-  bool gltf = false;
-  bool preview_draco = false;
-  bool preview_quantize = false;
-  std::string cache_dir;  // empty: default_cache_dir()
-  bool no_cache = false;
   std::string shard;                     // "K/N", or empty
   std::vector<std::string> shard_costs;  // earlier --report files
-  std::string remote_cache;              // empty: none
-  bool remote_cache_readonly = false;
   InputArgs input;
 };
 
@@ -114,46 +105,13 @@ int run_bake(const BakeArgs& a) {
   }
   // One cache for every project of the run; its warnings (damaged entries,
   // an unwritable directory) never fail the bake.
-  std::unique_ptr<LocalCache> cache;
-  std::unique_ptr<RemoteCache> remote;
-  std::unique_ptr<TieredCache> tiered;
-  CacheStore* store = nullptr;
-  std::unique_ptr<StoredResults> results;
-  if (!a.no_cache) {
-    auto warn = [](const std::string& m) { fmt::print(stderr, "kiln: warning: {}\n", m); };
-    cache = std::make_unique<LocalCache>(
-        a.cache_dir.empty() ? default_cache_dir() : std::filesystem::path(a.cache_dir),
-        kDefaultCacheMaxBytes, warn);
-    store = cache.get();
-    if (!a.remote_cache.empty()) {
-      std::string why;
-      std::optional<RemoteUrl> url = parse_remote_url(a.remote_cache, why);
-      if (!url) {  // the option's check already rejected it
-        fmt::print(stderr, "kiln: error: --remote-cache {}: {}\n", a.remote_cache, why);
-        return kExitUsage;
-      }
-      RemoteOptions ro;
-      ro.read_only = a.remote_cache_readonly;
-      remote = std::make_unique<RemoteCache>(*url, ro, warn);
-      tiered = std::make_unique<TieredCache>(*cache, *remote);
-      store = tiered.get();
-    }
-    results = std::make_unique<StoredResults>(*store, false, warn);
-  }
+  const BakeCaches caches(cache_settings(a.cache), print_cache_warning);
   for (size_t pi = 0; pi < a.projects.size(); ++pi) {
     const std::string& p = a.projects[pi];
     if (stop.requested()) break;
-    BakeOptions o;
-    o.load = load_options(a.input);
+    BakeOptions o = bake_options(a.output, a.input, caches);
     if (shard) o.shard_exports = shard_plan[pi];
-    o.out_dir = a.out_dir;
-    o.threads = a.threads;
     o.claimed_paths = &claimed;
-    o.gltf_files = a.gltf;
-    o.preview.draco = a.preview_draco;
-    o.preview.quantize = a.preview_quantize;
-    o.cache = results.get();
-    o.store = store;
     o.on_progress = [&](const BakeProgress& e) { progress.on_event(e); };
     o.cancel = &stop.requested();
     if (v == Verbosity::Verbose) fmt::print(stderr, "kiln: baking {}\n", p);
@@ -184,7 +142,7 @@ int run_bake(const BakeArgs& a) {
                    "kiln: baked {} ({}): {} op{} run, {} cached; {} file{} in {}, {} written; "
                    "{:.0f} ms\n",
                    r.project, p, ran, ran == 1 ? "" : "s", cached, files, files == 1 ? "" : "s",
-                   a.out_dir, written, r.ms);
+                   a.output.out_dir, written, r.ms);
     } else if (!r.cancelled) {  // an interruption is said once for the run, below
       fmt::print(stderr, "kiln: {} failed ({} error{}); nothing written\n", p, d.error_count(),
                  d.error_count() == 1 ? "" : "s");
@@ -251,21 +209,12 @@ int main(int argc, char** argv) {
   CLI::App* bake_cmd = app.add_subcommand(
       "bake", "Bake projects into DIR: <name>.kpack, <export>.glb, <name>.scene.glb, <export>.png");
   bake_cmd->add_option("projects", bake.projects, "Project files (*.kiln.json)")->required();
-  bake_cmd->add_option("-o,--out", bake.out_dir, "Output directory")->capture_default_str();
-  bake_cmd->add_option("-j,--jobs", bake.threads, "Worker threads (default: all cores)")
-      ->check(CLI::Range(1, 1024));
+  add_output_options(bake_cmd, bake.output);
   bake_cmd->add_option("--report", bake.report,
                        "Write a JSON report of ops, files, times and memory");
   auto* quiet = bake_cmd->add_flag("-q,--quiet", bake.quiet, "Print only errors and warnings");
   bake_cmd->add_flag("-v,--verbose", bake.verbose, "Print one line per op")->excludes(quiet);
-  bake_cmd->add_flag("--gltf", bake.gltf,
-                     "Also write each preview as .gltf with its .bin and PNG files");
-  bake_cmd->add_flag("--preview-draco", bake.preview_draco,
-                     "Compress preview triangles with KHR_draco_mesh_compression");
-  bake_cmd->add_flag("--preview-quantize", bake.preview_quantize,
-                     "Store preview attributes as integers (KHR_mesh_quantization)");
-  CLI::Option* no_cache_flag = bake_cmd->add_flag(
-      "--no-cache", bake.no_cache, "Compute every op; neither read nor fill the result cache");
+  CLI::Option* no_cache_flag = add_cache_options(bake_cmd, bake.cache);
   bake_cmd
       ->add_option("--shard", bake.shard,
                    "Bake share K of N of the exports into the caches and write nothing "
@@ -276,23 +225,6 @@ int main(int argc, char** argv) {
       ->add_option("--shard-costs", bake.shard_costs,
                    "Balance the shares by the op times in these earlier --report files")
       ->type_name("REPORT");
-  bake_cmd->add_option("--cache-dir", bake.cache_dir,
-                       "Result cache directory (default: $XDG_CACHE_HOME/kiln, else "
-                       "~/.cache/kiln); unused with --no-cache");
-  auto* remote_cache = bake_cmd
-                           ->add_option("--remote-cache", bake.remote_cache,
-                                        "Also share op results and outputs through this HTTP cache "
-                                        "(bazel-remote, WebDAV): http://HOST[:PORT][/PREFIX]")
-                           ->type_name("URL")
-                           ->check([](const std::string& text) {
-                             std::string why;
-                             return parse_remote_url(text, why) ? std::string() : why;
-                           })
-                           ->excludes(no_cache_flag);
-  bake_cmd
-      ->add_flag("--remote-cache-readonly", bake.remote_cache_readonly,
-                 "Only read from --remote-cache; never upload")
-      ->needs(remote_cache);
   add_input_options(bake_cmd, bake.input);
 
   WatchArgs watch;
@@ -334,8 +266,7 @@ int main(int argc, char** argv) {
       "explain",
       "Say for each op a bake needs whether it would be loaded from the cache or run, and why");
   explain_cmd->add_option("project", explain.project, "Project file (*.kiln.json)")->required();
-  explain_cmd->add_option("--cache-dir", explain.cache_dir,
-                          "Result cache directory (default: as kiln bake)");
+  add_cache_options(explain_cmd, explain.cache);
   explain_cmd->add_flag("--json", explain.json, "As JSON");
   add_input_options(explain_cmd, explain.input);
 

@@ -119,10 +119,7 @@ CLI::App* add_serve_command(CLI::App& app, ServeArgs& a) {
                   "Most files and folders a tar may hold")
       ->capture_default_str()
       ->check(CLI::Range(size_t(1), size_t(10'000'000)));
-  auto* no_cache = cmd->add_flag("--no-cache", a.no_cache, "Compute every op of every bake");
-  cmd->add_option("--cache-dir", a.cache_dir,
-                  "Result cache directory, shared with kiln bake (default: as kiln bake)")
-      ->excludes(no_cache);
+  add_cache_options(cmd, a.cache);
   cmd->add_option("--bake-threads", a.bake_threads,
                   "Threads of one bake (default: the cores shared among the workers); a "
                   "submission's jobs= may ask for fewer")
@@ -160,7 +157,7 @@ int run_serve(const ServeArgs& a) {
 
   ServiceOptions so;
   so.data = a.data.empty() ? default_data_dir() : fs::path(a.data);
-  if (!a.no_cache) so.cache_dir = a.cache_dir.empty() ? default_cache_dir() : fs::path(a.cache_dir);
+  so.cache = cache_settings(a.cache);
   so.workers = a.workers;
   so.max_queued = a.queue;
   so.bake_threads = a.bake_threads;

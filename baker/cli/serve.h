@@ -2,6 +2,8 @@
 // (docs/serve.md).
 #pragma once
 
+#include "baker/cli/bake_args.h"
+
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -18,8 +20,7 @@ struct ServeArgs {
   size_t queue = 64;
   std::string max_upload = "64M";
   size_t max_upload_entries = 10000;
-  std::string cache_dir;  // empty: default_cache_dir(), as kiln bake
-  bool no_cache = false;
+  CacheFlags cache;
   int bake_threads = 0;
   double shutdown_timeout = 30;
   InputArgs input;  // only the caps

@@ -16,8 +16,6 @@
 #include <fmt/format.h>
 
 #include "baker/bake/bake.h"
-#include "baker/cache/local_cache.h"
-#include "baker/cache/result_store.h"
 #include "baker/cli/stop_signals.h"
 #include "formats/io/atomic_file.h"
 
@@ -175,15 +173,8 @@ class DirWatcher {
 
 class Watcher {
  public:
-  explicit Watcher(const WatchArgs& a) : a_(a) {
-    if (!a.no_cache) {
-      auto warn = [](const std::string& m) { fmt::print(stderr, "kiln: warning: {}\n", m); };
-      cache_ = std::make_unique<LocalCache>(
-          a.cache_dir.empty() ? default_cache_dir() : fs::path(a.cache_dir), kDefaultCacheMaxBytes,
-          warn);
-      results_ = std::make_unique<StoredResults>(*cache_, false, warn);
-    }
-  }
+  explicit Watcher(const WatchArgs& a)
+      : a_(a), caches_(cache_settings(a.cache), print_cache_warning) {}
 
   // Watches the files the project reads now, then bakes it. The watches are
   // in place before the bake reads anything, so a save during the bake
@@ -199,15 +190,7 @@ class Watcher {
       missing += !fs::exists(f, ec);
     }
 
-    BakeOptions o;
-    o.out_dir = a_.out_dir;
-    o.threads = a_.threads;
-    o.load = load_options(a_.input);
-    o.gltf_files = a_.gltf;
-    o.preview.draco = a_.preview_draco;
-    o.preview.quantize = a_.preview_quantize;
-    o.cache = results_.get();
-    o.store = cache_.get();
+    BakeOptions o = bake_options(a_.output, a_.input, caches_);
     o.cancel = &cancel;
     Diagnostics d;
     BakeReport r;
@@ -224,7 +207,7 @@ class Watcher {
       print_result(r);
     else
       fmt::print(stderr, "kiln: {} failed ({} error{}); the files in {} are left as they were\n",
-                 a_.project, d.error_count(), plural(d.error_count()), a_.out_dir);
+                 a_.project, d.error_count(), plural(d.error_count()), a_.output.out_dir);
     if (r.ok && !a_.report.empty()) {
       try {
         write_file_atomic(a_.report, report_json({r}, r.ms).dump(2) + "\n");
@@ -244,7 +227,7 @@ class Watcher {
     size_t files = 0;
     auto note = [&](const FileReport& f) {
       ++files;
-      if (f.written) wrote.push_back(f.path.lexically_proximate(a_.out_dir).string());
+      if (f.written) wrote.push_back(f.path.lexically_proximate(a_.output.out_dir).string());
     };
     note(r.pack);
     for (const ExportReport& e : r.exports)
@@ -255,13 +238,12 @@ class Watcher {
         stderr,
         "kiln: baked {}: ran {} op{}{}, {} cached; wrote {} of {} file{} in {}{}; {:.0f} ms\n",
         r.project, ran.size(), plural(ran.size()), ran.empty() ? "" : " (" + list_capped(ran) + ")",
-        cached, wrote.size(), files, plural(files), a_.out_dir,
+        cached, wrote.size(), files, plural(files), a_.output.out_dir,
         wrote.empty() ? "" : " (" + list_capped(wrote) + ")", r.ms);
   }
 
   const WatchArgs& a_;
-  std::unique_ptr<LocalCache> cache_;
-  std::unique_ptr<StoredResults> results_;
+  const BakeCaches caches_;
 };
 
 }  // namespace
@@ -292,19 +274,9 @@ CLI::App* add_watch_command(CLI::App& app, WatchArgs& a) {
       "watch",
       "Bake a project, then bake it again whenever it or a file it includes or imports is saved");
   cmd->add_option("project", a.project, "Project file (*.kiln.json)")->required();
-  cmd->add_option("-o,--out", a.out_dir, "Output directory")->capture_default_str();
-  cmd->add_option("-j,--jobs", a.threads, "Worker threads (default: all cores)")
-      ->check(CLI::Range(1, 1024));
+  add_output_options(cmd, a.output);
   cmd->add_option("--report", a.report, "After each successful bake, write its JSON report");
-  cmd->add_flag("--gltf", a.gltf, "Also write each preview as .gltf with its .bin and PNG files");
-  cmd->add_flag("--preview-draco", a.preview_draco,
-                "Compress preview triangles with KHR_draco_mesh_compression");
-  cmd->add_flag("--preview-quantize", a.preview_quantize,
-                "Store preview attributes as integers (KHR_mesh_quantization)");
-  cmd->add_flag("--no-cache", a.no_cache,
-                "Compute every op on every bake; neither read nor fill the result cache");
-  cmd->add_option("--cache-dir", a.cache_dir,
-                  "Result cache directory (default: as kiln bake); unused with --no-cache");
+  add_cache_options(cmd, a.cache);
   add_input_options(cmd, a.input);
   return cmd;
 }

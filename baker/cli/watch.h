@@ -3,6 +3,7 @@
 // `kiln bake` (docs/watch.md).
 #pragma once
 
+#include "baker/cli/bake_args.h"
 #include "baker/cli/input_options.h"
 
 #include <filesystem>
@@ -18,14 +19,9 @@ namespace kiln {
 
 struct WatchArgs {
   std::string project;
-  std::string out_dir = "out";
-  int threads = 0;
+  OutputArgs output;
+  CacheFlags cache;
   std::string report;
-  bool gltf = false;
-  bool preview_draco = false;
-  bool preview_quantize = false;
-  std::string cache_dir;  // empty: default_cache_dir()
-  bool no_cache = false;
   InputArgs input;
 };
 

@@ -344,6 +344,10 @@ class Run {
       ++done_;
       if (opts_.on_op_done) opts_.on_op_done(stats_.back(), done_, total_);
     }
+    if (failed_ || cancelled()) return false;
+    // Copied before its consumers start, so none has taken the value over.
+    if (opts_.on_root_ready && slots_[n].root)
+      tasks_.run([this, n, value = slots_[n].value] { opts_.on_root_ready(n, value); });
     return !failed_;
   }
 

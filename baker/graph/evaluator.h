@@ -52,6 +52,12 @@ struct EvalOptions {
   std::function<void(const OpRunStats&, size_t done, size_t total)> on_op_done;
   // Called before each op starts (serialised), with the counts so far.
   std::function<void(size_t node, size_t done, size_t total)> on_op_start;
+  // Called once per root as soon as its value is final, as a task of its
+  // own beside the ops (not serialised; on the evaluation's threads), so that
+  // work needing only some roots starts while other ops still run; evaluate()
+  // returns once these calls have too. Not called for roots that end after
+  // the evaluation failed or was cancelled. It must not throw.
+  std::function<void(size_t node, const Value& value)> on_root_ready;
   // Results are loaded from here when present (their inputs are then not
   // evaluated for their sake) and stored after each op runs. Null: none.
   ResultCache* cache = nullptr;

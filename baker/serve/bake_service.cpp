@@ -13,8 +13,6 @@
 #include <fmt/format.h>
 
 #include "baker/bake/bake.h"
-#include "baker/cache/local_cache.h"
-#include "baker/cache/result_store.h"
 #include "baker/graph/hash.h"
 #include "baker/serve/http_files.h"
 
@@ -190,11 +188,9 @@ BakeService::BakeService(ServiceOptions opts) : opts_(std::move(opts)) {
         fmt::format("{}: the data folder is in use by another kiln serve (or cannot be locked)",
                     opts_.data.string()));
   store_ = std::make_unique<JobStore>(opts_.data / "bakes.db");
-  if (!opts_.cache_dir.empty()) {
-    auto warn = [](const std::string& m) { fmt::print(stderr, "kiln serve: warning: {}\n", m); };
-    cache_ = std::make_unique<LocalCache>(opts_.cache_dir, kDefaultCacheMaxBytes, warn);
-    results_ = std::make_unique<StoredResults>(*cache_, false, warn);
-  }
+  caches_ = std::make_unique<BakeCaches>(opts_.cache, [](const std::string& m) {
+    fmt::print(stderr, "kiln serve: warning: {}\n", m);
+  });
   duration_buckets_.assign(std::size(kDurationBounds), 0);
   recover();
   for (int i = 0; i < opts_.workers; ++i) workers_.emplace_back([this] { worker(); });
@@ -441,8 +437,8 @@ void BakeService::run(const std::string& id, Active& active) {
   bo.gltf_files = o.gltf;
   bo.preview.draco = o.preview_draco;
   bo.preview.quantize = o.preview_quantize;
-  bo.cache = results_.get();
-  bo.store = cache_.get();
+  bo.cache = caches_->results();
+  bo.store = caches_->store();
   bo.cancel = &active.cancel;
   bo.on_progress = [&](const BakeProgress& e) {
     active.done = e.done;

@@ -21,23 +21,22 @@
 
 #include <nlohmann/json.hpp>
 
+#include "baker/cache/bake_caches.h"
 #include "baker/serve/job_store.h"
 #include "baker/serve/upload.h"
 #include "formats/io/limits.h"
 
 namespace kiln {
 
-class LocalCache;
-class StoredResults;
-
 struct ServiceOptions {
-  std::filesystem::path data;       // records (bakes.db), job folders (jobs/)
-  std::filesystem::path cache_dir;  // op results, shared with `kiln bake`; empty: none
-  int workers = 1;                  // bakes running at once
-  size_t max_queued = 64;           // bakes waiting; a submission beyond is refused (429)
-  int bake_threads = 0;             // threads per bake; 0: the cores shared among the workers
-  UploadLimits upload;              // the unpacked size of a submission, and its entries
-  Limits limits;                    // the caps every project is baked under
+  std::filesystem::path data;  // records (bakes.db), job folders (jobs/)
+  // Op results and outputs, shared with `kiln bake`; none unless enabled.
+  CacheSettings cache = no_cache();
+  int workers = 1;         // bakes running at once
+  size_t max_queued = 64;  // bakes waiting; a submission beyond is refused (429)
+  int bake_threads = 0;    // threads per bake; 0: the cores shared among the workers
+  UploadLimits upload;     // the unpacked size of a submission, and its entries
+  Limits limits;           // the caps every project is baked under
 };
 
 // What a submission asks for besides the project (the query of POST /v1/bakes).
@@ -134,8 +133,7 @@ class BakeService {
     ~FolderLock();
   } lock_;
   std::unique_ptr<JobStore> store_;
-  std::unique_ptr<LocalCache> cache_;
-  std::unique_ptr<StoredResults> results_;
+  std::unique_ptr<BakeCaches> caches_;
 
   mutable std::mutex mutex_;  // guards queue_, active_, stopping_, submit's check-and-insert
   std::condition_variable wake_;

@@ -225,7 +225,7 @@ void check_finite(const std::string& where, const std::vector<V>& values, const 
         fail(where + what + " of vertex " + str(i) + " is not finite");
 }
 
-Prepared prepare(const GltfDocument& doc, const GltfPrimitive& p, const std::string& where) {
+Prepared prepare(size_t material_count, const GltfPrimitive& p, const std::string& where) {
   Prepared out;
   out.source = &p;
   out.where = where;
@@ -242,7 +242,7 @@ Prepared prepare(const GltfDocument& doc, const GltfPrimitive& p, const std::str
   if (p.indices.size() % (lines ? 2 : 3) != 0)
     fail(where + str(p.indices.size()) + " indices is not a whole number of " +
          (lines ? "lines" : "triangles"));
-  if (p.material < -1 || p.material >= int(doc.materials.size()))
+  if (p.material < -1 || p.material >= int(material_count))
     fail(where + "material " + std::to_string(p.material) + " does not exist");
   for (uint32_t v : p.indices) out.max_index = std::max(out.max_index, v);
   if (!p.indices.empty() && out.max_index >= n)
@@ -482,6 +482,92 @@ json plain_primitive(Binary& bin, const Prepared& p, const Grid* grid) {
           {"mode", src.mode == GltfMode::lines ? kModeLines : kModeTriangles}};
 }
 
+// The primitives of `mesh` encoded on their own (see GltfEncodedMesh);
+// `name` labels errors.
+GltfEncodedMesh encode_mesh(const GltfMesh& mesh, const std::string& name, size_t material_count,
+                            const GltfWriteOptions& options) {
+  GltfEncodedMesh out;
+  std::vector<Prepared> prims;
+  for (size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
+    Prepared p =
+        prepare(material_count, mesh.primitives[pi], name + " primitive " + str(pi) + ": ");
+    if (!mesh.primitives[pi].indices.empty()) prims.push_back(std::move(p));
+  }
+  if (prims.empty()) return out;
+
+  auto compressed = [&](const Prepared& p) {
+    return options.draco && p.source->mode == GltfMode::triangles;
+  };
+  // The grid covers every primitive of the mesh, since the node's transform
+  // applies to all of them: Draco primitives of a mesh that has a grid get
+  // their positions in grid units too.
+  std::optional<Grid> grid;
+  if (options.quantize && !std::all_of(prims.begin(), prims.end(), compressed)) {
+    glm::vec3 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
+    for (const Prepared& p : prims)
+      for (const glm::vec3& v : p.source->positions) {
+        lo = glm::min(lo, v);
+        hi = glm::max(hi, v);
+      }
+    grid = Grid::of(lo, hi);
+    out.node_translation = exact_array(grid->offset);
+    out.node_scale = exact_array(glm::vec3(grid->scale));
+  }
+
+  Binary bin;
+  for (const Prepared& p : prims) {
+    if (compressed(p)) {
+      out.draco = true;
+      if (grid) {
+        std::vector<glm::vec3> local(p.source->positions.size());
+        for (size_t i = 0; i < local.size(); ++i)
+          for (int c = 0; c < 3; ++c)
+            local[i][c] = float(grid->grid_coordinate(p.source->positions[i][c], c));
+        out.primitives.push_back(draco_primitive(bin, p, local));
+      } else {
+        out.primitives.push_back(draco_primitive(bin, p, p.source->positions));
+      }
+    } else {
+      out.primitives.push_back(plain_primitive(bin, p, grid ? &*grid : nullptr));
+    }
+    out.materials.push_back(p.source->material);
+  }
+  out.accessors = std::move(bin.accessors);
+  out.views = std::move(bin.views);
+  out.bytes = std::move(bin.bytes);
+  return out;
+}
+
+// Appends an encoded mesh's views, accessors and bytes to `bin` and returns
+// its primitives with their indices moved to where they went.
+json place_primitives(Binary& bin, const GltfEncodedMesh& e) {
+  while (bin.bytes.size() % 4 != 0) bin.bytes.push_back(0);
+  const size_t byte_base = bin.bytes.size();
+  const int view_base = int(bin.views.size());
+  const int accessor_base = int(bin.accessors.size());
+  bin.bytes.insert(bin.bytes.end(), e.bytes.begin(), e.bytes.end());
+  for (json view : e.views) {
+    view["byteOffset"] = view["byteOffset"].get<size_t>() + byte_base;
+    bin.views.push_back(std::move(view));
+  }
+  for (json accessor : e.accessors) {
+    if (accessor.contains("bufferView"))
+      accessor["bufferView"] = accessor["bufferView"].get<int>() + view_base;
+    bin.accessors.push_back(std::move(accessor));
+  }
+  json primitives = e.primitives;
+  for (json& p : primitives) {
+    for (auto& [semantic, index] : p["attributes"].items())
+      index = index.get<int>() + accessor_base;
+    p["indices"] = p["indices"].get<int>() + accessor_base;
+    if (p.contains("extensions") && p["extensions"].contains(kDracoExtension)) {
+      json& view = p["extensions"][kDracoExtension]["bufferView"];
+      view = view.get<int>() + view_base;
+    }
+  }
+  return primitives;
+}
+
 // Everything but the buffer and the images' sources, which differ between
 // GLB and .gltf. Image data is not in `bin`: GLB output appends it after the
 // geometry, so that every index here holds for both outputs.
@@ -566,58 +652,30 @@ Model build_model(const GltfDocument& doc, const GltfWriteOptions& options) {
   bool draco_used = false, quantization_used = false;
   json meshes = json::array();
   std::vector<int> written_mesh(doc.meshes.size(), -1);
-  std::vector<std::optional<Grid>> grids(doc.meshes.size());
+  std::vector<std::shared_ptr<const GltfEncodedMesh>> encoded(doc.meshes.size());
   for (size_t mi = 0; mi < doc.meshes.size(); ++mi) {
     const GltfMesh& mesh = doc.meshes[mi];
-    const std::string name = label("mesh", mesh.name, mi);
-    std::vector<Prepared> prims;
-    for (size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
-      Prepared p = prepare(doc, mesh.primitives[pi], name + " primitive " + str(pi) + ": ");
-      if (!mesh.primitives[pi].indices.empty()) prims.push_back(std::move(p));
+    encoded[mi] = mesh.encoded
+                      ? mesh.encoded
+                      : std::make_shared<const GltfEncodedMesh>(encode_mesh(
+                            mesh, label("mesh", mesh.name, mi), doc.materials.size(), options));
+    const GltfEncodedMesh& e = *encoded[mi];
+    if (e.primitives.empty()) continue;  // a mesh needs a primitive; its nodes stay empty
+    const std::vector<int>& mats = mesh.encoded ? mesh.encoded_materials : e.materials;
+    if (mats.size() != e.primitives.size())
+      fail(label("mesh", mesh.name, mi) + ": " + str(mats.size()) + " materials for " +
+           str(e.primitives.size()) + " encoded primitives");
+    json m = {{"primitives", place_primitives(model.bin, e)}};
+    for (size_t k = 0; k < mats.size(); ++k) {
+      if (mats[k] < -1 || mats[k] >= int(doc.materials.size()))
+        fail(label("mesh", mesh.name, mi) + " primitive " + str(k) + ": material " +
+             std::to_string(mats[k]) + " does not exist");
+      if (mats[k] >= 0) m["primitives"][k]["material"] = mats[k];
     }
-    if (prims.empty()) continue;  // a mesh needs a primitive; its nodes stay empty
-
-    auto compressed = [&](const Prepared& p) {
-      return options.draco && p.source->mode == GltfMode::triangles;
-    };
-    // The grid covers every primitive of the mesh, since the node's transform
-    // applies to all of them: Draco primitives of a mesh that has a grid get
-    // their positions in grid units too.
-    std::optional<Grid>& grid = grids[mi];
-    if (options.quantize && !std::all_of(prims.begin(), prims.end(), compressed)) {
-      glm::vec3 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
-      for (const Prepared& p : prims)
-        for (const glm::vec3& v : p.source->positions) {
-          lo = glm::min(lo, v);
-          hi = glm::max(hi, v);
-        }
-      grid = Grid::of(lo, hi);
-      quantization_used = true;
-    }
-
-    json primitives = json::array();
-    for (const Prepared& p : prims) {
-      json prim;
-      if (compressed(p)) {
-        draco_used = true;
-        if (grid) {
-          std::vector<glm::vec3> local(p.source->positions.size());
-          for (size_t i = 0; i < local.size(); ++i)
-            for (int c = 0; c < 3; ++c)
-              local[i][c] = float(grid->grid_coordinate(p.source->positions[i][c], c));
-          prim = draco_primitive(model.bin, p, local);
-        } else {
-          prim = draco_primitive(model.bin, p, p.source->positions);
-        }
-      } else {
-        prim = plain_primitive(model.bin, p, grid ? &*grid : nullptr);
-      }
-      if (p.source->material >= 0) prim["material"] = p.source->material;
-      primitives.push_back(std::move(prim));
-    }
-    json m = {{"primitives", std::move(primitives)}};
     if (!mesh.name.empty()) m["name"] = mesh.name;
     if (!mesh.extras.is_null()) m["extras"] = mesh.extras;
+    draco_used = draco_used || e.draco;
+    quantization_used = quantization_used || !e.node_scale.is_null();
     written_mesh[mi] = int(meshes.size());
     meshes.push_back(std::move(m));
   }
@@ -631,9 +689,9 @@ Model build_model(const GltfDocument& doc, const GltfWriteOptions& options) {
     if (!node.name.empty()) n["name"] = node.name;
     if (node.mesh >= 0 && written_mesh[size_t(node.mesh)] >= 0) {
       n["mesh"] = written_mesh[size_t(node.mesh)];
-      if (const std::optional<Grid>& g = grids[size_t(node.mesh)]) {
-        n["translation"] = exact_array(g->offset);
-        n["scale"] = exact_array(glm::vec3(g->scale));
+      if (const GltfEncodedMesh& e = *encoded[size_t(node.mesh)]; !e.node_scale.is_null()) {
+        n["translation"] = e.node_translation;
+        n["scale"] = e.node_scale;
       }
     }
     if (!node.extras.is_null()) n["extras"] = node.extras;
@@ -707,6 +765,11 @@ std::string uri_of(const std::string& name) {
 }
 
 }  // namespace
+
+GltfEncodedMesh encode_gltf_mesh(const GltfMesh& mesh, size_t material_count,
+                                 const GltfWriteOptions& options) {
+  return encode_mesh(mesh, label("mesh", mesh.name, 0), material_count, options);
+}
 
 std::vector<uint8_t> build_glb(const GltfDocument& document, const GltfWriteOptions& options) {
   Model model = build_model(document, options);

@@ -6,7 +6,9 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -60,10 +62,24 @@ struct GltfPrimitive {
   int material = -1;  // index into GltfDocument::materials, -1: glTF's default
 };
 
+struct GltfEncodedMesh;
+
 struct GltfMesh {
+  GltfMesh(std::string mesh_name = {}, std::vector<GltfPrimitive> mesh_primitives = {},
+           nlohmann::json mesh_extras = nullptr)
+      : name(std::move(mesh_name)),
+        primitives(std::move(mesh_primitives)),
+        extras(std::move(mesh_extras)) {}
+
   std::string name;
   std::vector<GltfPrimitive> primitives;
   nlohmann::json extras;  // written as the mesh's `extras` unless null
+  // Set instead of `primitives`: a mesh encode_gltf_mesh encoded before,
+  // placed as it is, with the material of each of its primitives in this
+  // document (-1: glTF's default). A mesh shown in several files is so
+  // converted and compressed once.
+  std::shared_ptr<const GltfEncodedMesh> encoded;
+  std::vector<int> encoded_materials;
 };
 
 struct GltfNode {
@@ -95,6 +111,29 @@ struct GltfWriteOptions {
   // compresses keep Draco's own quantisation.
   bool quantize = false;
 };
+
+// One mesh's primitives as glTF stores them, attributes converted and Draco
+// run, independent of any document: indices are local (primitives into
+// `accessors`, accessors into `views`, views' byteOffset into `bytes`, each
+// view 4-byte aligned) and are offset where a document places the mesh.
+struct GltfEncodedMesh {
+  nlohmann::json primitives = nlohmann::json::array();  // without "material"
+  nlohmann::json accessors = nlohmann::json::array();
+  nlohmann::json views = nlohmann::json::array();
+  std::vector<uint8_t> bytes;
+  std::vector<int> materials;  // per primitive, as the source mesh gave them
+  // KHR_mesh_quantization's grid, which the node showing the mesh undoes;
+  // null when the mesh is not quantised.
+  nlohmann::json node_translation;
+  nlohmann::json node_scale;
+  bool draco = false;  // some primitive is KHR_draco_mesh_compression
+};
+
+// Encodes `mesh.primitives` (primitives without an index are left out) as
+// build_glb would, checking materials against `material_count`. Throws as
+// build_glb does.
+GltfEncodedMesh encode_gltf_mesh(const GltfMesh& mesh, size_t material_count,
+                                 const GltfWriteOptions& options = {});
 
 // A file of `.gltf` output: a name relative to the .gltf file, and its bytes.
 struct GltfFile {

@@ -217,10 +217,11 @@ kiln::GltfDocument grid_order_scene() {
 // The float32 static GeoBuffer (kiln's vertex cache and fetch order) as its preview.
 kiln::GltfDocument static_order_scene() {
   const std::vector<kiln::GeoBuffer> geobuffers = kiln::build_static(bumpy_grid());
-  const kiln::PreviewImages no_images;
-  kiln::PreviewBuilder builder("grid", no_images);
-  builder.add({"grid", "static", "grid", "", &geobuffers, {nullptr}, false});
-  return builder.document();
+  kiln::GltfDocument doc;
+  doc.nodes.push_back({"grid", 0, nullptr});
+  doc.meshes.push_back(
+      kiln::preview_gltf_mesh({"grid", "static", "grid", "", &geobuffers, {nullptr}, false}));
+  return doc;
 }
 
 GltfpackSize measure_gltfpack(const kiln::GltfDocument& scene, const std::filesystem::path& dir) {

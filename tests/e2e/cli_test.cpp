@@ -165,6 +165,48 @@ TEST(Cli, ReportHasOpsExportsAndMemory) {
   EXPECT_TRUE(j["ms"].is_number());
 }
 
+// The stages of the report's first project, checked to lie within its bake.
+std::map<std::string, double> stages_within_the_bake(const json& project) {
+  std::map<std::string, double> out;
+  const double total = project["ms"];
+  for (const auto& [name, ms] : project["stages"].items()) {
+    const json& span = project["stage_spans"][name];
+    const double begin = span[0], end = span[1];
+    EXPECT_GE(begin, 0.0) << name;
+    EXPECT_LE(begin, end) << name;
+    EXPECT_LE(end, total) << name;
+    EXPECT_NEAR(ms.get<double>(), end - begin, 1e-6) << name;
+    out[name] = ms;
+  }
+  return out;
+}
+
+TEST(Cli, ReportTimesEachStageWithinTheBake) {
+  kiln::test::TempDir out;
+  const fs::path rep = out.path() / "r.json";
+  const std::vector<std::string> bake = {"bake",        kDemo.string(),
+                                         "--root",      kSamples,
+                                         "-o",          out.path().string(),
+                                         "--report",    rep.string(),
+                                         "--cache-dir", (out.path() / "cache").string()};
+  ASSERT_EQ(kiln(bake).code, 0);
+  const json cold = json::parse(slurp(rep))["projects"][0];
+  std::set<std::string> names;
+  for (const auto& [name, ms] : stages_within_the_bake(cold)) names.insert(name);
+  EXPECT_EQ(names, (std::set<std::string>{"prepare", "evaluate", "exports", "encode", "write"}));
+  // Exports are built beside the ops: they begin before the last op ends.
+  EXPECT_LT(cold["stage_spans"]["exports"][0].get<double>(),
+            cold["stage_spans"]["evaluate"][1].get<double>());
+  EXPECT_GE(cold["stage_spans"]["encode"][0].get<double>(),
+            cold["stage_spans"]["exports"][1].get<double>());
+  // A bake of unchanged inputs replays its outputs: nothing is evaluated or encoded.
+  ASSERT_EQ(kiln(bake).code, 0);
+  const json warm = json::parse(slurp(rep))["projects"][0];
+  names.clear();
+  for (const auto& [name, ms] : stages_within_the_bake(warm)) names.insert(name);
+  EXPECT_EQ(names, (std::set<std::string>{"prepare", "write"}));
+}
+
 TEST(Cli, FailedBakeExitsOneAndLeavesExistingFilesAlone) {
   kiln::test::TempDir dir;
   fs::path proj = dir.write(

@@ -173,6 +173,56 @@ TEST(Preview, SceneHoldsEveryDrawnMeshExportAsANodeAndNoShadowInput) {
       << "stone, and stone_lines for the line programs";
 }
 
+// The bytes of every buffer view a primitive reads: its accessors' views in
+// attribute order, then its indices' and its Draco blob's.
+std::vector<std::string> primitive_bytes(const kiln::test::Glb& g, const json& prim) {
+  auto view = [&](int index) {
+    const json& v = g.json["bufferViews"].at(size_t(index));
+    const size_t at = v.value("byteOffset", size_t(0)), n = v["byteLength"];
+    return std::string(g.bin.begin() + long(at), g.bin.begin() + long(at + n));
+  };
+  std::vector<int> accessors;
+  for (const auto& [semantic, index] : prim["attributes"].items()) accessors.push_back(index);
+  accessors.push_back(prim["indices"]);
+  std::vector<std::string> out;
+  for (int a : accessors) {
+    const json& accessor = g.json["accessors"].at(size_t(a));
+    out.push_back(accessor.contains("bufferView") ? view(accessor["bufferView"]) : accessor.dump());
+  }
+  if (prim.contains("extensions"))
+    out.push_back(view(prim["extensions"]["KHR_draco_mesh_compression"]["bufferView"]));
+  return out;
+}
+
+TEST(Preview, TheSceneHoldsTheExportsEncodedMeshesByteForByte) {
+  const fs::path project = kAssets / "programs/programs.kiln.json";
+  for (const std::vector<std::string>& flags : {std::vector<std::string>{"--no-cache"},
+                                                {"--no-cache", "--preview-draco"},
+                                                {"--no-cache", "--preview-quantize"}}) {
+    SCOPED_TRACE(flags.back());
+    Bake b;
+    bake(b, project, flags);
+    const kiln::test::Glb scene = b.glb("programs.scene");
+    size_t compared = 0;
+    for (const json& mesh : scene.json["meshes"]) {
+      const std::string name = mesh["name"];
+      const kiln::test::Glb own = b.glb(name);
+      ASSERT_EQ(own.json["meshes"].size(), 1u);
+      const json& own_mesh = own.json["meshes"][0];
+      ASSERT_EQ(mesh["primitives"].size(), own_mesh["primitives"].size()) << name;
+      for (size_t k = 0; k < mesh["primitives"].size(); ++k) {
+        EXPECT_EQ(primitive_bytes(scene, mesh["primitives"][k]),
+                  primitive_bytes(own, own_mesh["primitives"][k]))
+            << name << " primitive " << k;
+        ++compared;
+      }
+    }
+    EXPECT_GE(compared, 8u);
+    // Each mesh export's preview mesh was encoded once, for its file and the scene.
+    EXPECT_EQ(b.report["projects"][0]["preview_meshes_encoded"], programs_of(project).size());
+  }
+}
+
 TEST(Preview, GltfFlagWritesGltfWithItsBinAndImages) {
   Bake b;
   bake(b, kAssets / "demo/demo.kiln.json", {"--gltf"});

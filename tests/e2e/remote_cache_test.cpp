@@ -211,6 +211,38 @@ TEST_F(RemoteCacheNginx, ShardsOnTwoMachinesFillItForALastBakeOnAThird) {
   EXPECT_EQ(files_below(last.out), files_below(local.out));
 }
 
+// `kiln explain` ops by status, through the cache options given.
+std::map<std::string, std::string> explained(const std::vector<std::string>& cache_options) {
+  std::vector<std::string> args{"explain", kProject.string(), "--root", kSamples, "--json"};
+  args.insert(args.end(), cache_options.begin(), cache_options.end());
+  const RunResult r = kiln(args);
+  EXPECT_EQ(r.code, 0) << r.err;
+  std::map<std::string, std::string> status;
+  if (r.code != 0) return status;
+  const json explanation = json::parse(r.out);
+  for (const json& op : explanation["ops"]) status[op["id"]] = op["status"];
+  return status;
+}
+
+TEST_F(RemoteCacheNginx, ExplainSeesWhatOnlyTheRemoteHolds) {
+  const std::string url = nginx.url("/explain");
+  ASSERT_EQ(bake(tmp.path() / "a", {"--remote-cache", url}).run.code, 0);
+  // Another machine's empty cache: without the remote every op runs, with it
+  // every root is loaded (and so nothing upstream of one is needed).
+  const std::string empty = (tmp.path() / "b/cache").string();
+  const auto alone = explained({"--cache-dir", empty});
+  ASSERT_FALSE(alone.empty());
+  for (const auto& [id, status] : alone) EXPECT_EQ(status, "runs") << id;
+  const auto shared = explained({"--cache-dir", empty, "--remote-cache", url});
+  EXPECT_EQ(shared.size(), alone.size());
+  size_t cached = 0;
+  for (const auto& [id, status] : shared) {
+    EXPECT_NE(status, "runs") << id;
+    cached += status == "cached";
+  }
+  EXPECT_GT(cached, 0u);
+}
+
 TEST_F(RemoteCacheNginx, ReadOnlyBakesReadButUploadNothing) {
   const std::string url = nginx.url("");
   Bake ro = bake(tmp.path() / "ro", {"--remote-cache", url, "--remote-cache-readonly"});
@@ -310,6 +342,16 @@ TEST(RemoteCacheCli, UnusableOptionsAreUsageErrors) {
                   "http://c:1"})
                 .code,
             2);
+  // Every front end that bakes or reads the cache takes the same options.
+  for (const std::vector<std::string>& cmd : {std::vector<std::string>{"watch", kProject.string()},
+                                              {"explain", kProject.string()},
+                                              {"serve"}}) {
+    std::vector<std::string> args = cmd;
+    args.insert(args.end(), {"--remote-cache", "https://cache:9090"});
+    const RunResult r = kiln(args);
+    EXPECT_EQ(r.code, 2) << cmd[0];
+    EXPECT_NE(r.err.find("https:// is not supported"), std::string::npos) << cmd[0] << r.err;
+  }
 }
 
 }  // namespace

@@ -801,6 +801,55 @@ TEST_F(Evaluator, SameValuesOnOneAndTwoThreads) {
   EXPECT_EQ(values(1), one);
 }
 
+TEST_F(Evaluator, EachRootIsHandedOverOnceAsSoonAsItIsReadyWhileOtherOpsRun) {
+  tbb::global_control allow(tbb::global_control::max_allowed_parallelism,
+                            size_t(std::max(2, tbb::info::default_concurrency())));
+  auto b = build(R"([
+    {"id": "a", "op": "test.source", "params": {"value": 5}},
+    {"id": "p", "op": "test.slow", "params": {"value": 1, "wait_ms": 2000}},
+    {"id": "j", "op": "test.add", "in": ["p", "a"]}
+  ])");
+  std::mutex m;
+  std::map<size_t, std::vector<uint16_t>> handed;  // node -> first channel, per call
+  bool slow_op_had_returned = true;
+  EvalOptions opts;
+  opts.threads = 2;
+  opts.on_root_ready = [&](size_t node, const Value& v) {
+    if (node == b->node("a")) {
+      // Up to 5 s for the slow op to be running, then whether it has returned.
+      for (int i = 0; i < 500 && tracker().running.load() == 0; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      std::lock_guard lock(tracker().mutex);
+      const std::vector<std::string>& ran = tracker().ran;
+      slow_op_had_returned = std::find(ran.begin(), ran.end(), "p") != ran.end();
+    }
+    std::lock_guard lock(m);
+    handed[node].push_back(first_channel(v));
+  };
+  const EvalResult r = evaluate(b->graph, b->nodes({"a", "j", "a"}), opts);
+  ASSERT_TRUE(r.errors.empty()) << describe(r);
+  EXPECT_FALSE(slow_op_had_returned);
+  // Once each, with the value the evaluation returns.
+  EXPECT_EQ(handed.size(), 2u);
+  EXPECT_EQ(handed[b->node("a")], std::vector<uint16_t>{5});
+  EXPECT_EQ(handed[b->node("j")], std::vector<uint16_t>{first_channel(r.roots.at(1))});
+}
+
+TEST_F(Evaluator, NoRootIsHandedOverAfterAFailure) {
+  auto b = build(R"([
+    {"id": "s", "op": "test.source", "params": {"value": 1}},
+    {"id": "f", "op": "test.fail", "in": ["s"]},
+    {"id": "d", "op": "test.add", "in": ["f"]}
+  ])");
+  std::atomic<int> calls{0};
+  EvalOptions opts;
+  opts.threads = 1;
+  opts.on_root_ready = [&](size_t, const Value&) { ++calls; };
+  const EvalResult r = evaluate(b->graph, b->nodes({"d"}), opts);
+  EXPECT_EQ(r.errors.size(), 1u);
+  EXPECT_EQ(calls.load(), 0);
+}
+
 // ---------------------------------------------------------------------------
 // Errors.
 

@@ -1076,3 +1076,59 @@ TEST(GlbSummary, RejectsBadBytes) {
 }
 
 }  // namespace
+
+namespace {
+
+// `d` with every mesh replaced by its encode_gltf_mesh, materials as they were.
+GltfDocument with_encoded_meshes(GltfDocument d, const GltfWriteOptions& o) {
+  for (GltfMesh& m : d.meshes) {
+    auto encoded = std::make_shared<const kiln::GltfEncodedMesh>(
+        kiln::encode_gltf_mesh(m, d.materials.size(), o));
+    m.encoded_materials = encoded->materials;
+    m.encoded = std::move(encoded);
+    m.primitives.clear();
+  }
+  return d;
+}
+
+TEST(GltfEncodedMesh, PlacingEncodedMeshesWritesTheSameBytesAsEncodingThemInPlace) {
+  for (const kiln::samples::NamedDocument& d : kiln::samples::all_documents())
+    for (const GltfWriteOptions& o : {GltfWriteOptions{}, kDraco, kQuantize, kBoth}) {
+      SCOPED_TRACE(std::string(d.stem) + (o.draco ? " draco" : "") +
+                   (o.quantize ? " quantize" : ""));
+      EXPECT_EQ(kiln::build_glb(with_encoded_meshes(d.document, o), o),
+                kiln::build_glb(d.document, o));
+    }
+}
+
+TEST(GltfEncodedMesh, OneEncodedMeshInTwoDocumentsKeepsItsBytesAndTakesEachOnesMaterials) {
+  const GltfDocument cube = kiln::samples::textured_cube();
+  auto encoded = std::make_shared<const kiln::GltfEncodedMesh>(
+      kiln::encode_gltf_mesh(cube.meshes.at(0), cube.materials.size(), kDraco));
+  // A second document: another mesh first and a material before the cube's.
+  GltfDocument other;
+  other.materials = {GltfMaterial{.name = "first"}, GltfMaterial{.name = "second"}};
+  other.meshes.push_back(GltfMesh{"wire", {kiln::samples::cube_edges()}, nullptr});
+  GltfMesh placed{"cube", {}, nullptr};
+  placed.encoded = encoded;
+  placed.encoded_materials = {1};
+  other.meshes.push_back(placed);
+  other.nodes = {GltfNode{"wire", 0, nullptr}, GltfNode{"cube", 1, nullptr}};
+  const Glb g = build(other, kDraco);
+  const json& prim = g.j["meshes"][1]["primitives"][0];
+  EXPECT_EQ(prim["material"], 1);
+  // The Draco blob is the encoded mesh's, byte for byte, wherever it went.
+  const int view = prim["extensions"]["KHR_draco_mesh_compression"]["bufferView"];
+  const json& ev = encoded->views.at(0);
+  const std::vector<uint8_t> blob(encoded->bytes.begin() + long(ev["byteOffset"].get<size_t>()),
+                                  encoded->bytes.begin() + long(ev["byteOffset"].get<size_t>() +
+                                                                ev["byteLength"].get<size_t>()));
+  EXPECT_EQ(view_bytes(g, view), blob);
+  // Materials must exist in the document that places the mesh.
+  other.meshes[1].encoded_materials = {2};
+  EXPECT_THROW(kiln::build_glb(other, kDraco), std::runtime_error);
+  other.meshes[1].encoded_materials = {};
+  EXPECT_THROW(kiln::build_glb(other, kDraco), std::runtime_error);
+}
+
+}  // namespace

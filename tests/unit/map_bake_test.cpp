@@ -288,7 +288,6 @@ TEST(MapBake, TheTangentFrameIsTheOneThePreviewExports) {
   auto map = std::make_shared<Texture>(4, 4);
   kiln::Material material;
   material.normal = {map, kiln::Hash128{1, 2}};
-  const kiln::PreviewImages images{{kiln::Hash128{1, 2}, {0}}};
   for (const Mesh& low :
        {kiln::make_sphere(1.0f, 12, 6), kiln::make_torus(1.0f, 0.3f, 8, 12, 0, 360),
         kiln::make_cube({1, 2, 3}, {2, 1, 1})}) {
@@ -298,9 +297,9 @@ TEST(MapBake, TheTangentFrameIsTheOneThePreviewExports) {
     kiln::ProgramOptions po;
     po.program = "static";
     const std::vector<kiln::GeoBuffer> gbs = kiln::build_program(low, po);
-    kiln::PreviewBuilder builder("t", images);
-    builder.add({"x", "static", "op", "hash", &gbs, {&material}, false});
-    const kiln::GltfPrimitive& p = builder.document().meshes.at(0).primitives.at(0);
+    const kiln::GltfMesh mesh =
+        kiln::preview_gltf_mesh({"x", "static", "op", "hash", &gbs, {&material}, false});
+    const kiln::GltfPrimitive& p = mesh.primitives.at(0);
     ASSERT_EQ(p.tangents.size(), p.positions.size());
     size_t matched = 0;
     for (size_t v = 0; v < p.positions.size(); ++v)

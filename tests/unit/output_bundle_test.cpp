@@ -84,12 +84,25 @@ kiln::ExportEntry sample_export() {
   o.attributes = {"position", "normal", "uv0"};
   kiln::ExportEntry e;
   e.geobuffers = kiln::build_static(kiln::make_sphere(1.0f, 8, 4), o);
-  e.files = {{"ball.glb", {1, 2, 3}}, {"ball.gltf", {'{', '}'}}};
-  e.bounds = {true, glm::vec3(-1.0f), glm::vec3(1.0f)};
+  static const kiln::Material material;
+  const kiln::PreviewSource source{"ball",        "static",    "op", "hash",
+                                   &e.geobuffers, {&material}, false};
+  e.preview = kiln::encode_preview_mesh(source, {});
   return e;
 }
 
-TEST(ExportEntry, RoundTripsGeoBuffersFilesAndBounds) {
+// The GLB of `entry`'s preview mesh placed alone, as a bake writes it.
+std::vector<uint8_t> preview_glb(const kiln::ExportEntry& entry) {
+  static const kiln::Material material;
+  const kiln::PreviewSource source{"ball",      "static", "op", "hash", &entry.geobuffers,
+                                   {&material}, false};
+  const kiln::PreviewImages images;
+  kiln::PreviewBuilder b("ball", images);
+  b.add(source, entry.preview);
+  return kiln::build_glb(b.document());
+}
+
+TEST(ExportEntry, RoundTripsGeoBuffersAndThePreviewMesh) {
   const kiln::ExportEntry e = sample_export();
   std::string why;
   std::optional<kiln::ExportEntry> back =
@@ -99,23 +112,21 @@ TEST(ExportEntry, RoundTripsGeoBuffersFilesAndBounds) {
   // GeoBuffers come back as the same pack chunk bytes.
   for (size_t i = 0; i < e.geobuffers.size(); ++i)
     EXPECT_EQ(kiln::encode_geobuffer(back->geobuffers[i]), kiln::encode_geobuffer(e.geobuffers[i]));
-  ASSERT_EQ(back->files.size(), 2u);
-  EXPECT_EQ(back->files[1].name, "ball.gltf");
-  EXPECT_EQ(back->files[0].bytes, e.files[0].bytes);
-  EXPECT_TRUE(back->bounds.valid);
-  EXPECT_EQ(back->bounds.max, glm::vec3(1.0f));
+  // The preview mesh writes the same file.
+  EXPECT_EQ(back->preview.slots, e.preview.slots);
+  EXPECT_EQ(back->preview.bounds_max, e.preview.bounds_max);
+  EXPECT_GT(back->preview.encoded->bytes.size(), 0u);
+  EXPECT_EQ(preview_glb(*back), preview_glb(e));
 }
 
-TEST(ExportEntry, RejectsTruncatedBytesAndNamesOutsideTheOutputDirectory) {
+TEST(ExportEntry, RejectsTruncatedBytesAndMismatchedPrimitives) {
   const std::vector<uint8_t> bytes = kiln::encode_export_entry(sample_export());
   std::string why;
   for (size_t n : {size_t(0), size_t(7), size_t(40), bytes.size() / 2, bytes.size() - 1})
     EXPECT_FALSE(kiln::decode_export_entry(std::span(bytes).first(n), why)) << n;
-  for (const char* name : {"../evil", "sub/file", ""}) {
-    kiln::ExportEntry e = sample_export();
-    e.files[0].name = name;
-    EXPECT_FALSE(kiln::decode_export_entry(kiln::encode_export_entry(e), why)) << name;
-  }
+  kiln::ExportEntry e = sample_export();
+  e.preview.slots.push_back(0);  // a slot for a primitive that is not there
+  EXPECT_FALSE(kiln::decode_export_entry(kiln::encode_export_entry(e), why));
 }
 
 TEST(StoredResults, EntriesRoundTripValueAndLogAndRejectDamage) {

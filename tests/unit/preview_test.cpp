@@ -16,18 +16,15 @@ using kiln::GltfMode;
 using kiln::GltfPrimitive;
 using kiln::Mesh;
 
-const kiln::PreviewImages kNoImages;
-
 // The one mesh's primitives of `mesh` under `program`.
 std::vector<GltfPrimitive> preview(const Mesh& mesh, const std::string& program,
                                    kiln::ProgramOptions options = {}) {
   options.program = program;
   const std::vector<kiln::GeoBuffer> geobuffers = kiln::build_program(mesh, options);
-  kiln::PreviewBuilder builder("test", kNoImages);
-  builder.add({"x", program, "op", "hash", &geobuffers, {nullptr}, false});
-  EXPECT_EQ(builder.document().meshes.size(), 1u);
-  EXPECT_EQ(builder.document().meshes[0].extras["program"], program);
-  return builder.document().meshes[0].primitives;
+  const kiln::GltfMesh shown =
+      kiln::preview_gltf_mesh({"x", program, "op", "hash", &geobuffers, {nullptr}, false});
+  EXPECT_EQ(shown.extras["program"], program);
+  return shown.primitives;
 }
 
 // One vertex at (1, 2, 3) with the given normal, in a mesh with one face so

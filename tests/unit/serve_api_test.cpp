@@ -418,7 +418,8 @@ TEST(ServeApi, ListPagesNewestFirst) {
 TEST(ServeApi, MetricsCountBakesStatesAndCacheHits) {
   TempDir dir;
   kiln::ServiceOptions so;
-  so.cache_dir = dir.path() / "cache";
+  so.cache.enabled = true;
+  so.cache.dir = dir.path() / "cache";
   TestServer server(dir.path() / "data", so);
   httplib::Client c = server.client();
   // Two projects of one op with equal parameters: the second loads it.
@@ -535,7 +536,8 @@ TEST(ServeApi, ManyClientsAtOnceLoseNothingAndDuplicateNothing) {
   kiln::ServiceOptions so;
   so.workers = 2;
   so.max_queued = 4;
-  so.cache_dir = dir.path() / "cache";
+  so.cache.enabled = true;
+  so.cache.dir = dir.path() / "cache";
   TestServer server(dir.path() / "data", so);
   constexpr int kProjects = 240;
   constexpr int kClients = 8;
