@@ -63,6 +63,12 @@ if(PKG_CONFIG_FOUND)
 endif()
 kiln_require(CPPHTTPLIB_FOUND libcpp-httplib-dev "cpp-httplib")
 
+# PNG encoding (formats/image/png.cpp): deflate and CRC-32.
+if(PKG_CONFIG_FOUND)
+  pkg_check_modules(LIBDEFLATE QUIET IMPORTED_TARGET libdeflate)
+endif()
+kiln_require(LIBDEFLATE_FOUND libdeflate-dev "libdeflate")
+
 # `kiln serve`: job records in SQLite, project uploads as tar archives.
 if(PKG_CONFIG_FOUND)
   pkg_check_modules(SQLITE3 QUIET IMPORTED_TARGET sqlite3)

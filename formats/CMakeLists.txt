@@ -20,7 +20,8 @@ target_link_libraries(kiln_pack PRIVATE TBB::tbb)
 
 file(GLOB KILN_IMAGE_SOURCES CONFIGURE_DEPENDS image/*.cpp)
 add_library(kiln_image STATIC ${KILN_IMAGE_SOURCES})
-target_link_libraries(kiln_image PUBLIC kiln_io OpenImageIO::OpenImageIO)
+# Not OpenImageIO: see formats/image/png.h.
+target_link_libraries(kiln_image PUBLIC kiln_io PRIVATE PkgConfig::LIBDEFLATE)
 
 file(GLOB KILN_GLTF_SOURCES CONFIGURE_DEPENDS gltf/*.cpp)
 add_library(kiln_gltf STATIC ${KILN_GLTF_SOURCES})

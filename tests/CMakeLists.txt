@@ -3,12 +3,15 @@ include(GoogleTest)
 # Unit tests: one *_test.cpp per concern, each its own binary `<name>_test`
 # and one ctest test that runs all of it. A process per GoogleTest would
 # spend most of its time loading the ~270 shared libraries OpenImageIO pulls
-# in (twice as long under the sanitizers) rather than testing.
+# in (twice as long under the sanitizers) rather than testing. The tests link
+# kiln's OpenImageIO code directly (kiln_oiio_linked), where the kiln binary
+# loads it as a module on first use.
 file(GLOB KILN_UNIT_TEST_SOURCES CONFIGURE_DEPENDS unit/*_test.cpp)
 foreach(src ${KILN_UNIT_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE kiln_serve kiln_engine GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE kiln_serve kiln_engine kiln_oiio_linked GTest::gtest
+    GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     KILN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KILN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
@@ -25,7 +28,8 @@ target_link_libraries(watched_files_test PRIVATE CLI11::CLI11)
 file(GLOB KILN_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
 if(KILN_BENCH_SOURCES AND KILN_BUILD_BENCH)
   add_executable(kiln_bench ${KILN_BENCH_SOURCES})
-  target_link_libraries(kiln_bench PRIVATE kiln_engine benchmark::benchmark GTest::gtest)
+  target_link_libraries(kiln_bench PRIVATE kiln_engine kiln_oiio_linked benchmark::benchmark
+    GTest::gtest)
   # The mesh benchmarks measure against OpenMesh; nothing else links it.
   target_link_libraries(kiln_bench PRIVATE OpenMeshCore)
   target_include_directories(kiln_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -79,7 +83,8 @@ endif()
 file(GLOB KILN_E2E_TEST_SOURCES CONFIGURE_DEPENDS e2e/*_test.cpp)
 if(KILN_E2E_TEST_SOURCES)
 add_executable(kiln_e2e_tests ${KILN_E2E_TEST_SOURCES})
-target_link_libraries(kiln_e2e_tests PRIVATE kiln_serve kiln_engine GTest::gtest GTest::gtest_main)
+target_link_libraries(kiln_e2e_tests PRIVATE kiln_serve kiln_engine kiln_oiio_linked GTest::gtest
+  GTest::gtest_main)
 target_include_directories(kiln_e2e_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(kiln_e2e_tests kiln)
 target_compile_definitions(kiln_e2e_tests PRIVATE

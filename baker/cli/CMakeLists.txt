@@ -8,3 +8,6 @@ target_compile_definitions(kiln PRIVATE KILN_VERSION="${PROJECT_VERSION}"
 # The binary sits at the top of the build tree: build/kiln.
 set_target_properties(kiln PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 install(TARGETS kiln RUNTIME DESTINATION bin)
+# The OpenImageIO module kiln loads on first use (baker/CMakeLists.txt) is
+# built whenever kiln is.
+add_dependencies(kiln kiln_oiio)

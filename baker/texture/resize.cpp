@@ -2,10 +2,8 @@
 
 #include <algorithm>
 #include <iterator>
-#include <stdexcept>
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
+#include "baker/texture/oiio_module.h"
 
 namespace kiln {
 
@@ -14,20 +12,10 @@ bool is_resize_filter(const std::string& name) {
          std::end(kResizeFilters);
 }
 
+// OpenImageIO does the resampling, in the module loaded on first use
+// (baker/texture/oiio_module.h); the code is in baker/oiio/resize.cpp.
 Texture resize_texture(const Texture& src, int width, int height, const std::string& filter) {
-  Texture out(width, height);
-  if (src.width <= 0 || src.height <= 0) return out;
-  const OIIO::ImageSpec src_spec(src.width, src.height, 4, OIIO::TypeDesc::UINT16);
-  const OIIO::ImageSpec out_spec(width, height, 4, OIIO::TypeDesc::UINT16);
-  // ImageBuf wraps only mutable memory; resize reads the source and never writes it.
-  const OIIO::ImageBuf in(src_spec, const_cast<uint16_t*>(src.rgba.data()));
-  OIIO::ImageBuf dst(out_spec, out.rgba.data());
-  if (!OIIO::ImageBufAlgo::resize(dst, in, filter)) {
-    std::string message = "resize failed: ";
-    message += dst.geterror();
-    throw std::runtime_error(message);
-  }
-  return out;
+  return oiio_module("texture.resize").resize_texture(src, width, height, filter);
 }
 
 }  // namespace kiln
