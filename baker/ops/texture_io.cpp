@@ -9,6 +9,7 @@
 #include "baker/ops/registry.h"
 #include "baker/ops/texture_params.h"
 #include "baker/texture/import.h"
+#include "baker/texture/oiio_module.h"
 #include "baker/texture/text.h"
 
 namespace kiln {
@@ -45,6 +46,8 @@ Value run_text(OpContext& ctx) {
   }
   try {
     return std::make_shared<Texture>(render_text_texture(p));
+  } catch (const OiioModuleError&) {
+    throw;  // not about the font
   } catch (const std::runtime_error& e) {
     std::string msg = "cannot render with font \"" + p.font.string();
     msg += "\": ";
@@ -80,6 +83,8 @@ Value run_import(OpContext& ctx) {
   const std::filesystem::path file = ctx.param_file("file");
   try {
     return std::make_shared<Texture>(import_image(file, ctx.limits()));
+  } catch (const OiioModuleError&) {
+    throw;  // not about the file
   } catch (const std::runtime_error& e) {
     throw OpError("file", e.what());
   }

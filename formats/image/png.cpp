@@ -40,11 +40,13 @@ void put_chunk(std::vector<uint8_t>& out, const char type[4], const uint8_t* dat
   put_u32(out, libdeflate_crc32(0, out.data() + start, n + 4));
 }
 
+// PNG's Paeth predictor, branch-free so that the row loops vectorise.
 inline uint8_t paeth(uint8_t a, uint8_t b, uint8_t c) {
-  const int p = int(a) + int(b) - int(c);
-  const int pa = std::abs(p - int(a)), pb = std::abs(p - int(b)), pc = std::abs(p - int(c));
-  if (pa <= pb && pa <= pc) return a;
-  return pb <= pc ? b : c;
+  const int16_t pa = int16_t(std::abs(int16_t(b) - int16_t(c)));
+  const int16_t pb = int16_t(std::abs(int16_t(a) - int16_t(c)));
+  const int16_t pc = int16_t(std::abs(int16_t(a) + int16_t(b) - 2 * int16_t(c)));
+  const uint8_t bc = pb <= pc ? b : c;
+  return pa <= pb && pa <= pc ? a : bc;
 }
 
 // Sum of the filtered bytes read as signed: libpng's "minimum sum of absolute
@@ -57,33 +59,42 @@ inline uint32_t score(const uint8_t* f, size_t n) {
 
 // Writes the row `cur` (previous row `prev`, zeros for the first) filtered
 // into out[0] = filter type, out[1..n]: the one of PNG's five filters with
-// the lowest score. `scratch` holds 5 * n bytes.
-void filter_row(const uint8_t* cur, const uint8_t* prev, size_t n, uint8_t* out,
-                uint8_t* scratch) {
-  constexpr size_t bpp = 4;
-  uint8_t* f[5];
-  for (int k = 0; k < 5; ++k) f[k] = scratch + size_t(k) * n;
-  for (size_t i = 0; i < n; ++i) {
-    const uint8_t a = i >= bpp ? cur[i - bpp] : 0;
-    const uint8_t b = prev[i];
-    const uint8_t c = i >= bpp ? prev[i - bpp] : 0;
-    f[0][i] = cur[i];
-    f[1][i] = uint8_t(cur[i] - a);
-    f[2][i] = uint8_t(cur[i] - b);
-    f[3][i] = uint8_t(cur[i] - uint8_t((unsigned(a) + unsigned(b)) >> 1));
-    f[4][i] = uint8_t(cur[i] - paeth(a, b, c));
+// the lowest score. `scratch` holds 5 * n bytes. n >= 4.
+void filter_row(const uint8_t* __restrict cur, const uint8_t* __restrict prev, size_t n,
+                uint8_t* __restrict out, uint8_t* __restrict scratch) {
+  constexpr size_t bpp = 4;  // RGBA8
+  uint8_t* __restrict f0 = scratch;
+  uint8_t* __restrict f1 = scratch + n;
+  uint8_t* __restrict f2 = scratch + 2 * n;
+  uint8_t* __restrict f3 = scratch + 3 * n;
+  uint8_t* __restrict f4 = scratch + 4 * n;
+  // The first pixel has no left neighbour (a = c = 0).
+  for (size_t i = 0; i < bpp; ++i) {
+    f0[i] = cur[i];
+    f1[i] = cur[i];
+    f2[i] = uint8_t(cur[i] - prev[i]);
+    f3[i] = uint8_t(cur[i] - (prev[i] >> 1));
+    f4[i] = uint8_t(cur[i] - prev[i]);  // Paeth(0, b, 0) = b
+  }
+  for (size_t i = bpp; i < n; ++i) {
+    const uint8_t a = cur[i - bpp], b = prev[i], c = prev[i - bpp];
+    f0[i] = cur[i];
+    f1[i] = uint8_t(cur[i] - a);
+    f2[i] = uint8_t(cur[i] - b);
+    f3[i] = uint8_t(cur[i] - uint8_t((unsigned(a) + unsigned(b)) >> 1));
+    f4[i] = uint8_t(cur[i] - paeth(a, b, c));
   }
   int best = 0;
   uint32_t best_score = std::numeric_limits<uint32_t>::max();
   for (int k = 0; k < 5; ++k) {
-    const uint32_t s = score(f[k], n);
+    const uint32_t s = score(scratch + size_t(k) * n, n);
     if (s < best_score) {
       best_score = s;
       best = k;
     }
   }
   out[0] = uint8_t(best);
-  std::memcpy(out + 1, f[best], n);
+  std::memcpy(out + 1, scratch + size_t(best) * n, n);
 }
 
 struct CompressorFree {
