@@ -10,7 +10,9 @@
 FROM debian:12
 COPY . /src/kiln
 WORKDIR /src/kiln
-RUN ./build.sh test && ./build.sh build && cp build/kiln /usr/local/bin/kiln \
+# cmake --install puts kiln in /usr/local/bin and the OpenImageIO module it
+# loads on first use in /usr/local/lib/kiln (docs/performance.md).
+RUN ./build.sh test && ./build.sh build && cmake --install build --prefix /usr/local \
     && rm -rf build build-check tests/tools/node_modules
 WORKDIR /w
 EXPOSE 8765

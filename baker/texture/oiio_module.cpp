@@ -76,7 +76,7 @@ Loaded load() {
   }
   if (tried.empty()) tried = "\n  (cannot read /proc/self/exe to find kiln's folder)";
   l.error = std::string("kiln loads its OpenImageIO module ") + kOiioModuleFile +
-            " on first use (image import, resize, text) and could not:" + tried +
+            " on first use (for texture.import, texture.resize and texture.text) and could not:" + tried +
             "\nIt is built with kiln (cmake --build build --target kiln) and installed beside it "
             "(cmake --install); see docs/performance.md, \"Start-up\".";
   return l;
@@ -84,9 +84,9 @@ Loaded load() {
 
 }  // namespace
 
-const OiioModuleApi& oiio_module(const char* what) {
+const OiioModuleApi& oiio_module() {
   static const Loaded loaded = load();
-  if (!loaded.api) throw OiioModuleError(std::string(what) + ": " + loaded.error);
+  if (!loaded.api) throw OiioModuleError(loaded.error);
   return *loaded.api;
 }
 

@@ -52,8 +52,7 @@ class OiioModuleError : public std::runtime_error {
 };
 
 // The module's functions, loaded by the first call (thread-safe); later calls
-// return the same table or throw the same error. `what` names the caller for
-// the error message ("texture.import").
-const OiioModuleApi& oiio_module(const char* what);
+// return the same table or throw the same error.
+const OiioModuleApi& oiio_module();
 
 }  // namespace kiln

@@ -15,7 +15,7 @@ bool is_resize_filter(const std::string& name) {
 // OpenImageIO does the resampling, in the module loaded on first use
 // (baker/texture/oiio_module.h); the code is in baker/oiio/resize.cpp.
 Texture resize_texture(const Texture& src, int width, int height, const std::string& filter) {
-  return oiio_module("texture.resize").resize_texture(src, width, height, filter);
+  return oiio_module().resize_texture(src, width, height, filter);
 }
 
 }  // namespace kiln

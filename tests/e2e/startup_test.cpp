@@ -33,9 +33,12 @@ Traced run_traced(const fs::path& binary, const std::vector<std::string>& args) 
   static int n = 0;
   const fs::path dir = logs.path() / std::to_string(n++);
   fs::create_directories(dir);
-  std::string cmd = "XDG_CACHE_HOME=" + quote((dir / "cache").string()) +
-                    " LD_DEBUG=files LD_DEBUG_OUTPUT=" + quote((dir / "ld").string()) + " " +
-                    quote(binary.string());
+  std::string cmd = "XDG_CACHE_HOME=";
+  cmd += quote((dir / "cache").string());
+  cmd += " LD_DEBUG=files LD_DEBUG_OUTPUT=";
+  cmd += quote((dir / "ld").string());
+  cmd += " ";
+  cmd += quote(binary.string());
   for (const std::string& a : args) cmd += " " + quote(a);
   Traced t;
   t.run = kiln::test::run_command(cmd);
@@ -140,7 +143,9 @@ TEST(Startup, AMissingModuleIsNamedByTheOpThatNeedsIt) {
   RunResult r = kiln::test::run_command(quote(lone.string()) + " bake " + quote(text.string()) +
                                         " --no-cache -q -o " + quote((dir.path() / "b").string()));
   EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.err.find("texture.text: kiln loads its OpenImageIO module libkiln_oiio.so"),
+  EXPECT_NE(r.err.find("op 't'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("texture.text failed: kiln loads its OpenImageIO module libkiln_oiio.so "
+                       "on first use"),
             std::string::npos)
       << r.err;
   EXPECT_NE(r.err.find((lone.parent_path() / "libkiln_oiio.so").string() + ": no such file"),
