@@ -39,7 +39,10 @@ Traced run_traced(const fs::path& binary, const std::vector<std::string>& args) 
   cmd += quote((dir / "ld").string());
   cmd += " ";
   cmd += quote(binary.string());
-  for (const std::string& a : args) cmd += " " + quote(a);
+  for (const std::string& a : args) {
+    cmd += ' ';
+    cmd += quote(a);
+  }
   Traced t;
   t.run = kiln::test::run_command(cmd);
   for (const auto& e : fs::directory_iterator(dir))
