@@ -10,6 +10,7 @@
 
 #include <meshoptimizer.h>
 
+#include "packer/surface_attributes.h"
 #include "packer/vertex_layout.h"
 
 namespace kiln {
@@ -34,7 +35,8 @@ void remap_stream(StreamBytes& s, size_t count, size_t new_count, const unsigned
 }
 
 GeoBuffer build_slot(const Mesh& mesh, uint32_t slot, const std::vector<uint32_t>& faces,
-                     const ProgramOptions& options, bool dynamic) {
+                     const std::vector<std::string>& attributes, const ProgramOptions& options,
+                     bool dynamic) {
   const char* program = dynamic ? "dynamic" : "static";
   // Unindexed triangle corners. Faces go through triangulate_face, which fans
   // convex faces from their first corner and ear-clips the rest, so a
@@ -73,12 +75,13 @@ GeoBuffer build_slot(const Mesh& mesh, uint32_t slot, const std::vector<uint32_t
   std::vector<StreamBytes> streams;
   if (dynamic) {
     std::vector<std::string> rest;
-    for (const std::string& a : options.attributes)
-      if (a != "position") rest.push_back(a);
-    streams.push_back({make_vertex_layout({"position"}, options), {}});
+    const std::string position(surface_name(Surface::position));
+    for (const std::string& a : attributes)
+      if (a != position) rest.push_back(a);
+    streams.push_back({make_vertex_layout({position}, options), {}});
     if (!rest.empty()) streams.push_back({make_vertex_layout(rest, options), {}});
   } else {
-    streams.push_back({make_vertex_layout(options.attributes, options), {}});
+    streams.push_back({make_vertex_layout(attributes, options), {}});
   }
   for (StreamBytes& s : streams) {
     const uint32_t stride = s.layout.stride;
@@ -149,11 +152,12 @@ std::vector<GeoBuffer> build(const Mesh& mesh, const ProgramOptions& options, bo
   const std::string program = dynamic ? "dynamic" : "static";
   if (std::string why = mesh_consistency_error(mesh); !why.empty())
     throw std::runtime_error(program + ": inconsistent mesh: " + why);
-  if (std::find(options.attributes.begin(), options.attributes.end(), "position") ==
-      options.attributes.end())
+  const std::vector<std::string> attributes = vertex_attributes(options, mesh);
+  if (std::find(attributes.begin(), attributes.end(), surface_name(Surface::position)) ==
+      attributes.end())
     throw std::runtime_error(program + ": the vertex attributes must include position");
   try {
-    make_vertex_layout(options.attributes, options);  // reports bad attribute lists up front
+    make_vertex_layout(attributes, options);  // reports bad attribute lists up front
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(program + ": " + e.what());
   }
@@ -167,7 +171,7 @@ std::vector<GeoBuffer> build(const Mesh& mesh, const ProgramOptions& options, bo
   std::vector<GeoBuffer> out;
   out.reserve(slots.size());
   for (const auto& [slot, faces] : slots)
-    out.push_back(build_slot(mesh, slot, faces, options, dynamic));
+    out.push_back(build_slot(mesh, slot, faces, attributes, options, dynamic));
   return out;
 }
 

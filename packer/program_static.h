@@ -10,7 +10,7 @@
 namespace kiln {
 
 // Triangulates `mesh` (triangulate_face), writes each corner in the layout of
-// options.attributes with options' storage (packer/vertex_layout.h),
+// vertex_attributes(options, mesh) with options' storage (packer/vertex_layout.h),
 // deduplicates vertices on those quantised bytes, orders them for the vertex
 // cache and vertex fetch (meshoptimizer), and returns one GeoBuffer per
 // material slot that has faces, in slot order. 16-bit indices up to 65535
@@ -20,7 +20,8 @@ namespace kiln {
 // attribute list ("position" is required).
 std::vector<GeoBuffer> build_static(const Mesh& mesh, const ProgramOptions& options);
 
-// build_static with default ProgramOptions (position, normal, uv0 as float32).
+// build_static with default ProgramOptions (every attribute the mesh has,
+// compact storage).
 std::vector<GeoBuffer> build_static(const Mesh& mesh);
 
 // As build_static, for meshes rewritten every frame: program "dynamic",

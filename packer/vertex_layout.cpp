@@ -6,10 +6,14 @@
 #include <cstring>
 #include <stdexcept>
 
+#include <fmt/format.h>
+
 // Imath's half without its float lookup table, so that nothing beyond the
 // header is needed.
 #define IMATH_HALF_NO_LOOKUP_TABLE
 #include <Imath/half.h>
+
+#include "packer/surface_attributes.h"
 
 namespace kiln {
 
@@ -29,22 +33,32 @@ float sign_not_zero(float v) {
   return v < 0.0f ? -1.0f : 1.0f;
 }
 
-VertexFormat format_of(const std::string& semantic, const ProgramOptions& o) {
-  if (semantic == "position")
-    return o.position == PositionStorage::float32 ? VertexFormat::Float32x3
-                                                  : VertexFormat::Unorm16x4;
-  if (semantic == "normal")
-    return o.normal == NormalStorage::float32 ? VertexFormat::Float32x3
-           : o.normal == NormalStorage::oct16 ? VertexFormat::Snorm16x2
-                                              : VertexFormat::Snorm8x4;
-  if (semantic == "tangent")
-    return o.normal == NormalStorage::float32 ? VertexFormat::Float32x4 : VertexFormat::Snorm8x4;
-  if (semantic == "uv0" || semantic == "uv1")
-    return o.uv == UvStorage::float32 ? VertexFormat::Float32x2 : VertexFormat::Float16x2;
-  if (semantic == "color0")
-    return o.color == ColorStorage::float32 ? VertexFormat::Float32x4 : VertexFormat::Unorm8x4;
-  throw std::runtime_error("unknown vertex attribute '" + semantic +
-                           "' (expected position, normal, tangent, uv0, uv1 or color0)");
+const SurfaceAttribute& surface_attribute(const std::string& semantic) {
+  const SurfaceAttribute* a = find_surface_attribute(semantic);
+  if (!a)
+    throw std::runtime_error("unknown vertex attribute '" + semantic + "' (expected one of " +
+                             surface_attribute_names() + ")");
+  return *a;
+}
+
+VertexFormat format_of(Surface id, const ProgramOptions& o) {
+  switch (id) {
+    case Surface::position:
+      return o.position == PositionStorage::float32 ? VertexFormat::Float32x3
+                                                    : VertexFormat::Unorm16x4;
+    case Surface::normal:
+      return o.normal == NormalStorage::float32 ? VertexFormat::Float32x3
+             : o.normal == NormalStorage::oct16 ? VertexFormat::Snorm16x2
+                                                : VertexFormat::Snorm8x4;
+    case Surface::tangent:
+      return o.normal == NormalStorage::float32 ? VertexFormat::Float32x4 : VertexFormat::Snorm8x4;
+    case Surface::uv0:
+    case Surface::uv1:
+      return o.uv == UvStorage::float32 ? VertexFormat::Float32x2 : VertexFormat::Float16x2;
+    case Surface::color0:
+      break;
+  }
+  return o.color == ColorStorage::float32 ? VertexFormat::Float32x4 : VertexFormat::Unorm8x4;
 }
 
 void put_floats(uint8_t* out, const float* v, int n) {
@@ -63,12 +77,21 @@ void get(const uint8_t* in, T* v, int n) {
   std::memcpy(v, in, sizeof(T) * size_t(n));
 }
 
-glm::vec4 values_of(const CornerValues& v, const std::string& semantic) {
-  if (semantic == "position") return glm::vec4(v.position, 0.0f);
-  if (semantic == "normal") return glm::vec4(v.normal, 0.0f);
-  if (semantic == "tangent") return v.tangent;
-  if (semantic == "uv0") return glm::vec4(v.uv0, 0.0f, 0.0f);
-  if (semantic == "uv1") return glm::vec4(v.uv1, 0.0f, 0.0f);
+glm::vec4 values_of(const CornerValues& v, Surface id) {
+  switch (id) {
+    case Surface::position:
+      return glm::vec4(v.position, 0.0f);
+    case Surface::normal:
+      return glm::vec4(v.normal, 0.0f);
+    case Surface::tangent:
+      return v.tangent;
+    case Surface::uv0:
+      return glm::vec4(v.uv0, 0.0f, 0.0f);
+    case Surface::uv1:
+      return glm::vec4(v.uv1, 0.0f, 0.0f);
+    case Surface::color0:
+      break;
+  }
   return v.color0;
 }
 
@@ -80,7 +103,7 @@ VertexLayout make_vertex_layout(const std::vector<std::string>& attributes,
   uint32_t at = 0;
   for (const std::string& s : attributes) {
     if (layout.find(s)) throw std::runtime_error("vertex attribute '" + s + "' is listed twice");
-    VertexFormat f = format_of(s, options);
+    const VertexFormat f = format_of(surface_attribute(s).id, options);
     layout.attributes.push_back({s, f, at});
     at += (vertex_format_size(f) + 3) / 4 * 4;
   }
@@ -168,7 +191,8 @@ void write_vertex(const VertexLayout& layout, const CornerValues& v, const Posit
   std::memset(out, 0, layout.stride);
   for (const VertexAttribute& a : layout.attributes) {
     uint8_t* p = out + a.offset;
-    const glm::vec4 x = values_of(v, a.semantic);
+    const Surface id = surface_attribute(a.semantic).id;
+    const glm::vec4 x = values_of(v, id);
     switch (a.format) {
       case VertexFormat::Float32x2:
       case VertexFormat::Float32x3:
@@ -180,7 +204,15 @@ void write_vertex(const VertexLayout& layout, const CornerValues& v, const Posit
       case VertexFormat::Float16x4: {
         uint16_t h[4];
         const int n = a.format == VertexFormat::Float16x2 ? 2 : 4;
-        for (int i = 0; i < n; ++i) h[i] = encode_half(x[i]);
+        for (int i = 0; i < n; ++i) {
+          h[i] = encode_half(x[i]);
+          // Exponent all ones: a finite value beyond the half range (65504).
+          if ((h[i] & 0x7c00) == 0x7c00 && std::isfinite(x[i]))
+            throw std::runtime_error(fmt::format(
+                "{} value {} is beyond the range of half floats (65504); store it as float32 "
+                "(\"vertex\": {{\"uv\": \"float32\"}})",
+                a.semantic, x[i]));
+        }
         put(p, h, n);
         break;
       }
@@ -199,7 +231,7 @@ void write_vertex(const VertexLayout& layout, const CornerValues& v, const Posit
       }
       case VertexFormat::Snorm8x4: {
         int8_t q[4] = {encode_snorm8(x.x), encode_snorm8(x.y), encode_snorm8(x.z), 0};
-        if (a.semantic == "tangent") q[3] = x.w < 0.0f ? -127 : 127;
+        if (id == Surface::tangent) q[3] = x.w < 0.0f ? -127 : 127;
         put(p, q, 4);
         break;
       }

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "packer/program_kinds.h"
+#include "packer/surface_attributes.h"
 
 namespace kiln {
 
@@ -70,8 +71,30 @@ class Reader {
   bool ok_ = true;
 };
 
-const std::vector<std::string> kAttributes = {"position", "normal", "tangent",
-                                              "uv0",      "uv1",    "color0"};
+// An explicit "attributes" list: known names, position first, none twice.
+void read_attributes(Reader& r, const json& a, ProgramOptions& p) {
+  if (!a.is_array()) {
+    r.error("/vertex/attributes", "expected an array of attribute names");
+    return;
+  }
+  std::vector<std::string> attrs;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const std::string ptr = "/vertex/attributes/" + std::to_string(i);
+    if (!a[i].is_string() || !find_surface_attribute(a[i].get<std::string>())) {
+      r.error(ptr, "expected one of " + surface_attribute_names());
+      continue;
+    }
+    const std::string name = a[i].get<std::string>();
+    if (std::find(attrs.begin(), attrs.end(), name) != attrs.end())
+      r.error(ptr, fmt::format("'{}' is listed twice", name));
+    else
+      attrs.push_back(name);
+  }
+  if (attrs.empty() || attrs.front() != surface_name(Surface::position))
+    r.error("/vertex/attributes", "the first attribute must be \"position\"");
+  else
+    p.attributes = attrs;
+}
 
 }  // namespace
 
@@ -92,33 +115,14 @@ bool read_export_options(const ExportDecl& x, const JsonDocument& doc, Diagnosti
         "/sprites",
         fmt::format("\"sprites\" applies to the sprites and trees programs, not '{}'", p.program));
 
-  if (r.object(x.vertex, "/vertex", {"attributes", "position", "normal", "uv", "color"})) {
+  if (r.object(x.vertex, "/vertex",
+               {"attributes", "precision", "position", "normal", "uv", "color"})) {
     const json& v = x.vertex;
-    if (v.contains("attributes")) {
-      const json& a = v["attributes"];
-      std::vector<std::string> attrs;
-      if (!a.is_array()) {
-        r.error("/vertex/attributes", "expected an array of attribute names");
-      } else {
-        for (size_t i = 0; i < a.size(); ++i) {
-          const std::string ptr = "/vertex/attributes/" + std::to_string(i);
-          if (!a[i].is_string() || std::find(kAttributes.begin(), kAttributes.end(),
-                                             a[i].get<std::string>()) == kAttributes.end()) {
-            r.error(ptr, "expected one of " + join(kAttributes));
-            continue;
-          }
-          const std::string name = a[i].get<std::string>();
-          if (std::find(attrs.begin(), attrs.end(), name) != attrs.end())
-            r.error(ptr, fmt::format("'{}' is listed twice", name));
-          else
-            attrs.push_back(name);
-        }
-        if (attrs.empty() || attrs.front() != "position")
-          r.error("/vertex/attributes", "the first attribute must be \"position\"");
-        else
-          p.attributes = attrs;
-      }
-    }
+    if (v.contains("attributes")) read_attributes(r, v["attributes"], p);
+    bool float32 = false;
+    r.choice<bool>(v, "precision", "/vertex/precision", {{"compact", false}, {"float32", true}},
+                   float32);
+    if (float32) use_float32_storage(p);
     r.choice<PositionStorage>(
         v, "position", "/vertex/position",
         {{"float32", PositionStorage::float32}, {"unorm16", PositionStorage::unorm16}}, p.position);
@@ -134,6 +138,9 @@ bool read_export_options(const ExportDecl& x, const JsonDocument& doc, Diagnosti
                            p.color);
   }
 
+  // Quantised vertices are what meshopt's codecs are made for; the other
+  // programs store float32 and keep plain zstd.
+  if (!vertex_program) out.compression = GeoCompression::zstd;
   if (!x.compression.is_null()) {
     const json wrapper{{"compression", x.compression}};
     r.choice<GeoCompression>(wrapper, "compression", "/compression",

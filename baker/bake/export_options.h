@@ -9,9 +9,12 @@
 
 namespace kiln {
 
+// The defaults are those of an export that sets nothing: every attribute the
+// mesh has in compact storage (ProgramOptions), meshopt_zstd for the programs
+// with a vertex layout (static, dynamic) and zstd for the others.
 struct ExportOptions {
   ProgramOptions program;
-  GeoCompression compression = GeoCompression::zstd;
+  GeoCompression compression = GeoCompression::meshopt_zstd;
 };
 
 // Reads the settings of mesh export `x` (declared in `doc`). Every problem

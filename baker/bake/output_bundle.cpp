@@ -55,7 +55,8 @@ Hash128 output_bundle_key(const Graph& graph, const std::string& project_name,
                           const BakeOptions& opts) {
   Hasher h;
   // The version: a new kiln may pack or preview the same values differently.
-  h.add("kiln outputs 1 " KILN_VERSION);
+  // 2: a mesh export's defaults became every attribute, compact, meshopt_zstd.
+  h.add("kiln outputs 2 " KILN_VERSION);
   h.add(project_name);
   add_preview_options(h, opts);
   for (const ResolvedExport& x : graph.exports) add_export(h, graph, x);
@@ -65,7 +66,7 @@ Hash128 output_bundle_key(const Graph& graph, const std::string& project_name,
 Hash128 export_entry_key(const Graph& graph, size_t export_index, const BakeOptions& opts) {
   const ResolvedExport& x = graph.exports.at(export_index);
   Hasher h;
-  h.add("kiln export 1 " KILN_VERSION);
+  h.add("kiln export 2 " KILN_VERSION);  // 2: as for the outputs key
   add_preview_options(h, opts);
   add_export(h, graph, x);
   // Previews name the op they show.

@@ -2,12 +2,19 @@
 
 #include "baker/graph/graph.h"
 #include "formats/project/project_file.h"
+#include "packer/surface_attributes.h"
 
 namespace kiln {
 
 using nlohmann::json;
 
 namespace {
+
+json surface_attribute_list() {
+  json names = json::array();
+  for (const SurfaceAttribute& a : kSurfaceAttributes) names.push_back(std::string(a.name));
+  return names;
+}
 
 json number_schema(const ParamSpec& p, const char* type) {
   json s{{"type", type}};
@@ -92,48 +99,52 @@ json project_schema(const Registry& registry) {
     op_names.push_back(s->name);
   }
   json name{{"type", "string"}, {"pattern", "^[A-Za-z0-9_.-]{1,128}$"}};
-  json exp{
-      {"type", "object"},
-      {"required", {"name"}},
-      {"additionalProperties", false},
-      {"oneOf", {{{"required", {"mesh"}}}, {{"required", {"texture"}}}}},
-      {"properties",
-       {{"name", name},
-        {"mesh", {{"type", "string"}, {"description", "id of the mesh op to export"}}},
-        {"texture", {{"type", "string"}, {"description", "id of the texture op to export"}}},
-        {"materials",
-         {{"type", "array"},
-          {"items", {{"type", "string"}}},
-          {"description", "material op id per material slot"}}},
-        {"program", {{"enum", known_programs()}, {"default", "static"}}},
-        {"vertex",
-         {{"type", "object"},
-          {"additionalProperties", false},
-          {"description", "vertex layout of the static and dynamic programs"},
-          {"properties",
-           {{"attributes",
-             {{"type", "array"},
-              {"uniqueItems", true},
-              {"minItems", 1},
-              {"prefixItems", {{{"const", "position"}}}},
-              {"items", {{"enum", {"position", "normal", "tangent", "uv0", "uv1", "color0"}}}}}},
-            {"position", {{"enum", {"float32", "unorm16"}}, {"default", "float32"}}},
-            {"normal", {{"enum", {"float32", "oct16", "snorm8"}}, {"default", "float32"}}},
-            {"uv", {{"enum", {"float32", "float16"}}, {"default", "float32"}}},
-            {"color", {{"enum", {"float32", "unorm8"}}, {"default", "float32"}}}}}}},
-        {"compression",
-         {{"enum", {"none", "zstd", "meshopt", "meshopt_zstd", "draco"}}, {"default", "zstd"}}},
-        {"sprites",
-         {{"type", "object"},
-          {"additionalProperties", false},
-          {"description", "quads of the sprites and trees programs"},
-          {"properties",
-           {{"source", {{"enum", {"vertices", "faces"}}, {"default", "vertices"}}},
-            {"size",
-             {{"type", "number"},
-              {"exclusiveMinimum", 0},
-              {"maximum", 1e6},
-              {"default", 1}}}}}}}}}};
+  json exp{{"type", "object"},
+           {"required", {"name"}},
+           {"additionalProperties", false},
+           {"oneOf", {{{"required", {"mesh"}}}, {{"required", {"texture"}}}}},
+           {"properties",
+            {{"name", name},
+             {"mesh", {{"type", "string"}, {"description", "id of the mesh op to export"}}},
+             {"texture", {{"type", "string"}, {"description", "id of the texture op to export"}}},
+             {"materials",
+              {{"type", "array"},
+               {"items", {{"type", "string"}}},
+               {"description", "material op id per material slot"}}},
+             {"program", {{"enum", known_programs()}, {"default", "static"}}},
+             {"vertex",
+              {{"type", "object"},
+               {"additionalProperties", false},
+               {"description", "vertex layout of the static and dynamic programs"},
+               {"properties",
+                {{"attributes",
+                  {{"type", "array"},
+                   {"uniqueItems", true},
+                   {"minItems", 1},
+                   {"prefixItems", {{{"const", "position"}}}},
+                   {"items", {{"enum", surface_attribute_list()}}}}},
+                 {"precision",
+                  {{"enum", {"compact", "float32"}},
+                   {"default", "compact"},
+                   {"description", "storage of the attributes not given their own"}}},
+                 {"position", {{"enum", {"float32", "unorm16"}}, {"default", "unorm16"}}},
+                 {"normal", {{"enum", {"float32", "oct16", "snorm8"}}, {"default", "oct16"}}},
+                 {"uv", {{"enum", {"float32", "float16"}}, {"default", "float16"}}},
+                 {"color", {{"enum", {"float32", "unorm8"}}, {"default", "unorm8"}}}}}}},
+             {"compression",
+              {{"enum", {"none", "zstd", "meshopt", "meshopt_zstd", "draco"}},
+               {"description", "default meshopt_zstd for static and dynamic, zstd otherwise"}}},
+             {"sprites",
+              {{"type", "object"},
+               {"additionalProperties", false},
+               {"description", "quads of the sprites and trees programs"},
+               {"properties",
+                {{"source", {{"enum", {"vertices", "faces"}}, {"default", "vertices"}}},
+                 {"size",
+                  {{"type", "number"},
+                   {"exclusiveMinimum", 0},
+                   {"maximum", 1e6},
+                   {"default", 1}}}}}}}}}};
   return {{"$schema", "https://json-schema.org/draft/2020-12/schema"},
           {"title", "kiln project file, format version 1"},
           {"type", "object"},

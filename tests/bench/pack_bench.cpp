@@ -30,6 +30,10 @@
 // `raw_bytes` kiln's vertex + index bytes. Skips (SkipWithError) when node or
 // gltfpack (npm ci --prefix tests/tools) is missing.
 //
+// BM_PackSizeDefaults: the same for the pack of an export that sets nothing
+// (every attribute the grid has, compact, meshopt_zstd), read as a bake reads
+// it; `x_explicit` compares it with the explicit meshopt_zstd pack above.
+//
 // BM_PackDecode/<codec>: PackReader::decode of that chunk (checksum, codec,
 // size checks, a fresh vector), after one untimed call. Counters: `GB/s` of
 // decoded vertex + index bytes (the GeoBuffer's vertices and indices, 4.0 MB;
@@ -60,6 +64,7 @@
 #include <nlohmann/json.hpp>
 #include "bench/memcpy_baseline.h"
 
+#include "baker/bake/export_options.h"
 #include "baker/bake/preview.h"
 #include "baker/mesh/adjacency.h"
 #include "baker/mesh/mesh.h"
@@ -216,7 +221,9 @@ kiln::GltfDocument grid_order_scene() {
 
 // The float32 static GeoBuffer (kiln's vertex cache and fetch order) as its preview.
 kiln::GltfDocument static_order_scene() {
-  const std::vector<kiln::GeoBuffer> geobuffers = kiln::build_static(bumpy_grid());
+  kiln::ProgramOptions float32;
+  kiln::use_float32_storage(float32);
+  const std::vector<kiln::GeoBuffer> geobuffers = kiln::build_static(bumpy_grid(), float32);
   const kiln::PreviewImages no_images;
   kiln::PreviewBuilder builder("grid", no_images);
   builder.add({"grid", "static", "grid", "", &geobuffers, {nullptr}, false});
@@ -326,6 +333,61 @@ BENCHMARK(BM_PackSize)
     ->Arg(int(GeoCompression::meshopt_zstd))
     ->Arg(int(GeoCompression::draco))
     ->Iterations(1);
+
+// The pack of an export of the grid that sets nothing ("program", "vertex"
+// and "compression" absent), through the same option reader as a bake.
+struct DefaultPack {
+  std::vector<uint8_t> bytes;
+  size_t chunk = 0;
+  std::string layout;  // "position:unorm16x4 normal:snorm16x2 ..."
+};
+
+const DefaultPack& default_pack() {
+  static const DefaultPack p = [] {
+    kiln::ExportDecl x;
+    x.name = "grid";
+    x.mesh = "grid";
+    kiln::JsonDocument doc;
+    kiln::Diagnostics diags;
+    kiln::ExportOptions o;
+    if (!kiln::read_export_options(x, doc, diags, o)) throw std::logic_error("default options");
+    std::vector<GeoBuffer> gbs = kiln::build_program(bumpy_grid(), o.program);
+    DefaultPack d;
+    for (const kiln::VertexAttribute& a : gbs.at(0).layout.attributes)
+      d.layout += (d.layout.empty() ? "" : " ") + a.semantic + ":" +
+                  kiln::attribute_format_name(kiln::AttributeFormat(a.format));
+    kiln::PackMeshExport e{"grid", "static", std::move(gbs), {nullptr}, o.compression};
+    d.bytes = kiln::build_pack(kiln::assemble_pack("bench", {e}, {}));
+    const kiln::PackReader r{std::span<const uint8_t>(d.bytes)};
+    d.chunk = r.find("geo/grid/0").value();
+    return d;
+  }();
+  return p;
+}
+
+// BM_PackSize for the export defaults: counters `kiln_bytes`,
+// `gltfpack_bytes`, `x_gltfpack` (target <= 0.9) and `x_explicit` = kiln_bytes
+// / the explicit compact meshopt_zstd pack's; the label gives the layout and
+// codec the defaults chose.
+void BM_PackSizeDefaults(benchmark::State& state) {
+  const DefaultPack& p = default_pack();
+  const kiln::PackReader r{std::span<const uint8_t>(p.bytes)};
+  const GltfpackSize& g = gltfpack_sizes().grid_order;
+  if (!g.error.empty()) {
+    state.SkipWithError(g.error.c_str());
+    return;
+  }
+  for (auto _ : state) benchmark::DoNotOptimize(r.chunk(p.chunk).stored_size);
+  const GridPack& explicit_pack = grid_pack(GeoCompression::meshopt_zstd);
+  const kiln::PackReader e{std::span<const uint8_t>(explicit_pack.bytes)};
+  const double kiln_bytes = double(r.chunk(p.chunk).stored_size);
+  state.counters["kiln_bytes"] = kiln_bytes;
+  state.counters["gltfpack_bytes"] = double(g.geometry);
+  state.counters["x_gltfpack"] = kiln_bytes / double(g.geometry);
+  state.counters["x_explicit"] = kiln_bytes / double(e.chunk(explicit_pack.chunk).stored_size);
+  state.SetLabel(p.layout + " stored as " + kiln::codec_name(r.chunk(p.chunk).codec));
+}
+BENCHMARK(BM_PackSizeDefaults)->Iterations(1);
 
 using kiln::bench::memcpy_seconds;
 

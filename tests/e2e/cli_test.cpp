@@ -445,14 +445,16 @@ TEST(Cli, BadExportSettingsNameTheExportAndPointer) {
   std::ofstream(p) << R"({"kiln": 1, "name": "p",
     "ops": [{"id": "box", "op": "mesh.cube"}],
     "exports": [
-      {"name": "a", "mesh": "box", "vertex": {"normal": "oct12", "attributes": ["uv0"]}},
+      {"name": "a", "mesh": "box",
+       "vertex": {"normal": "oct12", "attributes": ["uv0"], "precision": "half"}},
       {"name": "b", "mesh": "box", "program": "outlines", "vertex": {"position": "unorm16"}},
       {"name": "c", "mesh": "box", "compression": "lz4", "sprites": {"size": 2}}]})";
   RunResult r = kiln({"check", p.string()});
   EXPECT_EQ(r.code, 1);
   for (const char* want :
-       {"/exports/0/vertex/normal", "/exports/0/vertex/attributes", "/exports/1/vertex",
-        "/exports/2/compression", "/exports/2/sprites", "export 'a'", "oct16", "meshopt_zstd"})
+       {"/exports/0/vertex/normal", "/exports/0/vertex/attributes", "/exports/0/vertex/precision",
+        "expected one of compact, float32", "/exports/1/vertex", "/exports/2/compression",
+        "/exports/2/sprites", "export 'a'", "oct16", "meshopt_zstd"})
     EXPECT_NE(r.err.find(want), std::string::npos) << want << "\n" << r.err;
   kiln::test::TempDir out;
   EXPECT_EQ(kiln({"bake", p.string(), "-o", out.path().string()}).code, 1);

@@ -8,6 +8,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "formats/gltf/gltf_writer.h"
+#include "formats/io/atomic_file.h"
+#include "formats/pack/pack_reader.h"
+#include "packer/pack_records.h"
 #include "support/glb_reading.h"
 #include "support/run_kiln.h"
 #include "support/temp_dir.h"
@@ -342,6 +346,64 @@ TEST(Preview, LooksThatCannotWorkAreWarnedAtTheirPointers) {
         logged |= line.value("param", "") == "alpha_mode";
   EXPECT_TRUE(logged) << report.dump(2);
   EXPECT_TRUE(fs::exists(b.out() / "looks.kpack"));
+}
+
+// An export that sets nothing keeps every attribute the mesh has: an imported
+// mesh with two UV sets, given ambient-occlusion colours and MikkTSpace
+// tangents, reaches the pack as compact attributes stored meshopt_zstd and
+// the preview (its material has a normal map) with all of them.
+TEST(Preview, ADefaultExportKeepsEveryAttributeOfTheMesh) {
+  kiln::test::TempDir dir;
+  kiln::GltfPrimitive quad;
+  quad.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  quad.normals.assign(4, glm::vec3(0, 0, 1));
+  quad.uv0 = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};
+  quad.uv1 = {{0, 0}, {2, 0}, {2, 2}, {0, 2}};
+  quad.indices = {0, 1, 2, 0, 2, 3};
+  kiln::GltfDocument doc;
+  doc.nodes.push_back({"quad", 0, nullptr});
+  doc.meshes.push_back({"quad", {std::move(quad)}, nullptr});
+  kiln::write_file_atomic(dir.path() / "quad.glb", std::span<const uint8_t>(kiln::build_glb(doc)));
+  const fs::path project = dir.path() / "attrs.kiln.json";
+  std::ofstream(project) << R"({"kiln": 1, "name": "attrs",
+    "ops": [
+      {"id": "height", "op": "texture.gradient", "params": {"width": 16, "height": 16}},
+      {"id": "bumps", "op": "texture.normals", "in": {"in": "height"}},
+      {"id": "bumpy", "op": "material", "in": {"normal": "bumps"}},
+      {"id": "quad", "op": "mesh.import", "params": {"file": "quad.glb"}},
+      {"id": "block", "op": "mesh.cube"},
+      {"id": "shaded", "op": "mesh.ao", "in": {"in": "quad", "occluders": ["block"]}},
+      {"id": "framed", "op": "mesh.tangents", "in": {"in": "shaded"}}
+    ],
+    "exports": [{"name": "quad", "mesh": "framed", "materials": ["bumpy"]}]})";
+  Bake b;
+  const RunResult r = kiln({"bake", project.string(), "-q", "-o", b.out().string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+
+  const kiln::PackReader pack = kiln::PackReader::open(b.out() / "attrs.kpack");
+  const size_t chunk = pack.find("geo/quad/0").value();
+  EXPECT_EQ(pack.chunk(chunk).codec, kiln::Codec::MeshoptZstd);
+  const kiln::GeoBuffer geo = kiln::decode_geobuffer(pack.decode(chunk));
+  std::vector<std::pair<std::string, kiln::VertexFormat>> layout;
+  for (const kiln::VertexAttribute& a : geo.layout.attributes)
+    layout.emplace_back(a.semantic, a.format);
+  const std::vector<std::pair<std::string, kiln::VertexFormat>> want = {
+      {"position", kiln::VertexFormat::Unorm16x4}, {"normal", kiln::VertexFormat::Snorm16x2},
+      {"tangent", kiln::VertexFormat::Snorm8x4},   {"uv0", kiln::VertexFormat::Float16x2},
+      {"uv1", kiln::VertexFormat::Float16x2},      {"color0", kiln::VertexFormat::Unorm8x4}};
+  EXPECT_EQ(layout, want);
+
+  const kiln::test::Glb g = b.glb("quad");
+  const json& attributes = g.json["meshes"][0]["primitives"][0]["attributes"];
+  for (const char* a : {"POSITION", "NORMAL", "TANGENT", "TEXCOORD_0", "TEXCOORD_1", "COLOR_0"})
+    EXPECT_TRUE(attributes.contains(a)) << a << " " << attributes.dump();
+  // The block occludes a corner of the quad: the colours carry the occlusion.
+  const std::vector<float> colors =
+      kiln::test::read_float_accessor(g, attributes["COLOR_0"].get<int>());
+  const std::vector<float> uv1 =
+      kiln::test::read_float_accessor(g, attributes["TEXCOORD_1"].get<int>());
+  EXPECT_LT(*std::min_element(colors.begin(), colors.end()), 0.95f);
+  EXPECT_EQ(*std::max_element(uv1.begin(), uv1.end()), 2.0f);
 }
 
 }  // namespace

@@ -39,6 +39,7 @@ using test::u64_at;
 ProgramOptions float_layout() {
   ProgramOptions o;
   o.attributes = {"position", "normal", "uv0"};
+  use_float32_storage(o);
   return o;
 }
 

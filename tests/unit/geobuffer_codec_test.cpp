@@ -70,10 +70,13 @@ Mesh bumpy_grid(uint32_t n) {
 }
 
 // GeoBuffers covering every section kind: triangles with own indices (static,
-// quantised), lines (index sequence), a dynamic buffer with a stream, shared quads.
+// float32 and quantised), lines (index sequence), a dynamic buffer with a stream, shared quads.
 std::vector<GeoBuffer> sample_buffers() {
   std::vector<GeoBuffer> out;
-  out.push_back(build_static(bumpy_grid(20))[0]);
+  ProgramOptions f;
+  f.attributes = {"position", "normal", "uv0"};
+  use_float32_storage(f);
+  out.push_back(build_static(bumpy_grid(20), f)[0]);
   ProgramOptions q;
   q.attributes = {"position", "normal", "tangent", "uv0", "uv1", "color0"};
   q.position = PositionStorage::unorm16;

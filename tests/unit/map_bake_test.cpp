@@ -284,38 +284,51 @@ TEST(MapBake, NormalMapOnAFacetedCageDecodesInGltfsFrameAndNotWithYDown) {
 // bake_map's frame is MikkTSpace over the low mesh's triangulation; the glTF
 // preview of the same mesh (static program, a normal-mapped material) must
 // export those very tangents, or the baked map would decode wrongly there.
+// With float32 storage they are the same to 0.01 degree; with the default
+// compact storage the preview's MikkTSpace runs on the quantised vertices,
+// which turns the frame by a fraction of a degree, never flips it.
 TEST(MapBake, TheTangentFrameIsTheOneThePreviewExports) {
   auto map = std::make_shared<Texture>(4, 4);
   kiln::Material material;
   material.normal = {map, kiln::Hash128{1, 2}};
   const kiln::PreviewImages images{{kiln::Hash128{1, 2}, {0}}};
-  for (const Mesh& low :
-       {kiln::make_sphere(1.0f, 12, 6), kiln::make_torus(1.0f, 0.3f, 8, 12, 0, 360),
-        kiln::make_cube({1, 2, 3}, {2, 1, 1})}) {
-    Mesh tri = low;
-    kiln::triangulate_mesh(tri);
-    const std::vector<glm::vec4> tangents = kiln::mikktspace_tangents(tri);
-    kiln::ProgramOptions po;
-    po.program = "static";
-    const std::vector<kiln::GeoBuffer> gbs = kiln::build_program(low, po);
-    kiln::PreviewBuilder builder("t", images);
-    builder.add({"x", "static", "op", "hash", &gbs, {&material}, false});
-    const kiln::GltfPrimitive& p = builder.document().meshes.at(0).primitives.at(0);
-    ASSERT_EQ(p.tangents.size(), p.positions.size());
-    size_t matched = 0;
-    for (size_t v = 0; v < p.positions.size(); ++v)
-      for (size_t c = 0; c < tri.corner_count(); ++c) {
-        if (glm::length(tri.positions[tri.corner_vertex[c]] - p.positions[v]) > 1e-6f ||
-            glm::length(tri.corner_normal[c] - p.normals[v]) > 1e-6f ||
-            glm::length(tri.corner_uv0[c] - p.uv0[v]) > 1e-6f)
-          continue;
-        EXPECT_LT(angle_degrees(glm::vec3(tangents[c]), glm::vec3(p.tangents[v])), 0.01) << v;
-        EXPECT_EQ(tangents[c].w, p.tangents[v].w) << v;
-        ++matched;
-        break;
-      }
-    EXPECT_EQ(matched, p.positions.size());
-  }
+  struct Storage {
+    bool float32;
+    float match;           // how far a preview vertex may lie from its corner
+    double worst_degrees;  // between the bake's and the preview's tangents
+  };
+  for (const Storage& storage : {Storage{true, 1e-6f, 0.01}, Storage{false, 2e-4f, 0.5}})
+    for (const Mesh& low :
+         {kiln::make_sphere(1.0f, 12, 6), kiln::make_torus(1.0f, 0.3f, 8, 12, 0, 360),
+          kiln::make_cube({1, 2, 3}, {2, 1, 1})}) {
+      SCOPED_TRACE(storage.float32 ? "float32" : "compact");
+      Mesh tri = low;
+      kiln::triangulate_mesh(tri);
+      const std::vector<glm::vec4> tangents = kiln::mikktspace_tangents(tri);
+      kiln::ProgramOptions po;
+      po.program = "static";
+      if (storage.float32) kiln::use_float32_storage(po);
+      const std::vector<kiln::GeoBuffer> gbs = kiln::build_program(low, po);
+      kiln::PreviewBuilder builder("t", images);
+      builder.add({"x", "static", "op", "hash", &gbs, {&material}, false});
+      const kiln::GltfPrimitive& p = builder.document().meshes.at(0).primitives.at(0);
+      ASSERT_EQ(p.tangents.size(), p.positions.size());
+      size_t matched = 0;
+      for (size_t v = 0; v < p.positions.size(); ++v)
+        for (size_t c = 0; c < tri.corner_count(); ++c) {
+          if (glm::length(tri.positions[tri.corner_vertex[c]] - p.positions[v]) > storage.match ||
+              glm::length(tri.corner_normal[c] - p.normals[v]) > storage.match ||
+              glm::length(tri.corner_uv0[c] - p.uv0[v]) > 2.0f * storage.match)
+            continue;
+          EXPECT_LT(angle_degrees(glm::vec3(tangents[c]), glm::vec3(p.tangents[v])),
+                    storage.worst_degrees)
+              << v;
+          EXPECT_EQ(tangents[c].w, p.tangents[v].w) << v;
+          ++matched;
+          break;
+        }
+      EXPECT_EQ(matched, p.positions.size());
+    }
 }
 
 TEST(MapBake, SameBytesForAnyThreadCount) {

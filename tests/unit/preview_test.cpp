@@ -132,7 +132,9 @@ TEST(PreviewBuilder, QuantisedStaticShowsWhatThePackDecodesTo) {
   q.position = kiln::PositionStorage::unorm16;
   q.normal = kiln::NormalStorage::oct16;
   q.uv = kiln::UvStorage::float16;
-  const std::vector<GltfPrimitive> exact = preview(sphere, "static");
+  kiln::ProgramOptions float32;
+  kiln::use_float32_storage(float32);
+  const std::vector<GltfPrimitive> exact = preview(sphere, "static", float32);
   const std::vector<GltfPrimitive> packed = preview(sphere, "static", q);
   ASSERT_EQ(exact.size(), 1u);
   ASSERT_EQ(packed.size(), 1u);

@@ -52,6 +52,14 @@ Mesh grid(uint32_t nx, uint32_t ny) {
   return m;
 }
 
+// Position, normal and uv0 as float32, which most tests here read back as floats.
+ProgramOptions float32_layout() {
+  ProgramOptions o;
+  o.attributes = {"position", "normal", "uv0"};
+  use_float32_storage(o);
+  return o;
+}
+
 uint32_t index_at(const GeoBuffer& g, size_t i) {
   if (g.index_size == 2) {
     uint16_t v;
@@ -118,7 +126,7 @@ std::vector<Tri> buffer_triangles(const GeoBuffer& g) {
 
 TEST(ProgramStatic, CubeHas24VerticesAnd36Indices) {
   Mesh m = cube();
-  std::vector<GeoBuffer> out = build_static(m);
+  std::vector<GeoBuffer> out = build_static(m, float32_layout());
   ASSERT_EQ(out.size(), 1u);
   const GeoBuffer& g = out[0];
   EXPECT_EQ(g.program, "static");
@@ -148,7 +156,7 @@ TEST(ProgramStatic, CubeHas24VerticesAnd36Indices) {
 
 TEST(ProgramStatic, OneGeoBufferPerUsedSlotInSlotOrder) {
   Mesh m = cube({2, 0, 2, 0, 0, 2});  // slot 1 unused
-  std::vector<GeoBuffer> out = build_static(m);
+  std::vector<GeoBuffer> out = build_static(m, float32_layout());
   ASSERT_EQ(out.size(), 2u);
   EXPECT_EQ(out[0].material, 0u);
   EXPECT_EQ(out[1].material, 2u);
@@ -162,7 +170,7 @@ TEST(ProgramStatic, OneGeoBufferPerUsedSlotInSlotOrder) {
 
 TEST(ProgramStatic, LargeMeshSwitchesTo32BitIndices) {
   Mesh m = grid(256, 255);  // 257 * 256 = 65792 vertices
-  std::vector<GeoBuffer> out = build_static(m);
+  std::vector<GeoBuffer> out = build_static(m, float32_layout());
   ASSERT_EQ(out.size(), 1u);
   const GeoBuffer& g = out[0];
   EXPECT_EQ(g.vertex_count, 65792u);
@@ -171,10 +179,11 @@ TEST(ProgramStatic, LargeMeshSwitchesTo32BitIndices) {
   expect_indices_in_range(g);
   EXPECT_EQ(buffer_triangles(g), source_triangles(m, 0));
 
-  std::vector<GeoBuffer> small = build_static(grid(255, 255));  // 65536 vertices
+  std::vector<GeoBuffer> small = build_static(grid(255, 255), float32_layout());  // 65536 vertices
   EXPECT_EQ(small[0].vertex_count, 65536u);
   EXPECT_EQ(small[0].index_size, 4u);
-  std::vector<GeoBuffer> fits = build_static(grid(254, 256));  // 255 * 257 = 65535 vertices
+  std::vector<GeoBuffer> fits =
+      build_static(grid(254, 256), float32_layout());  // 255 * 257 = 65535 vertices
   EXPECT_EQ(fits[0].vertex_count, 65535u);
   EXPECT_EQ(fits[0].index_size, 2u);
   expect_indices_in_range(fits[0]);
@@ -187,7 +196,7 @@ TEST(ProgramStatic, MissingNormalsAreFlatAndMissingUvsZero) {
                  {6, 0, 0}, {6.5f, 1, 0}, {5.5f, 2, 0}, {4.5f, 1, 0}};
   m.add_face({0, 1, 2, 3}, {}, {});
   m.add_face({4, 5, 6, 7, 8}, {}, {});
-  std::vector<GeoBuffer> out = build_static(m);
+  std::vector<GeoBuffer> out = build_static(m, float32_layout());
   ASSERT_EQ(out.size(), 1u);
   const GeoBuffer& g = out[0];
   EXPECT_EQ(g.vertex_count, 9u);
@@ -205,17 +214,17 @@ TEST(ProgramStatic, MissingNormalsAreFlatAndMissingUvsZero) {
 
 TEST(ProgramStatic, Deterministic) {
   Mesh m = cube({0, 1, 0, 1, 0, 1});
-  std::vector<GeoBuffer> a = build_static(m);
-  std::vector<GeoBuffer> b = build_static(m);
+  std::vector<GeoBuffer> a = build_static(m, float32_layout());
+  std::vector<GeoBuffer> b = build_static(m, float32_layout());
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(encode_geobuffer(a[i]), encode_geobuffer(b[i]));
-  std::vector<GeoBuffer> big_a = build_static(grid(40, 30));
-  std::vector<GeoBuffer> big_b = build_static(grid(40, 30));
+  std::vector<GeoBuffer> big_a = build_static(grid(40, 30), float32_layout());
+  std::vector<GeoBuffer> big_b = build_static(grid(40, 30), float32_layout());
   EXPECT_EQ(encode_geobuffer(big_a[0]), encode_geobuffer(big_b[0]));
 }
 
 TEST(ProgramStatic, OutputEncodesAsAPackRecord) {
-  for (const GeoBuffer& g : build_static(cube())) {
+  for (const GeoBuffer& g : build_static(cube(), float32_layout())) {
     GeoBuffer back = decode_geobuffer(encode_geobuffer(g));
     EXPECT_EQ(back.vertices, g.vertices);
     EXPECT_EQ(back.indices, g.indices);
@@ -237,7 +246,7 @@ TEST(ProgramStatic, NonConvexFaceIsCoveredExactlyOnce) {
   Mesh m;
   m.positions = {{1, 1, 0}, {1, 2, 0}, {0, 2, 0}, {0, 0, 0}, {2, 0, 0}, {2, 1, 0}};
   m.add_face({0, 1, 2, 3, 4, 5}, {}, {});
-  const std::vector<GeoBuffer> out = build_static(m);
+  const std::vector<GeoBuffer> out = build_static(m, float32_layout());
   ASSERT_EQ(out.size(), 1u);
   const GeoBuffer& g = out[0];
   ASSERT_EQ(g.index_count, 12u);
@@ -307,6 +316,22 @@ TEST(ProgramStatic, QuantisedStorageKeepsGeometryAndBoundsAreDecoded) {
   }
 }
 
+// Without options: every attribute the mesh has, compact. The cube has
+// normals and UVs; the grid neither, so it gets flat normals and no UVs.
+TEST(ProgramStatic, DefaultOptionsStoreTheMeshsOwnAttributesCompactly) {
+  const GeoBuffer g = build_static(cube())[0];
+  ASSERT_EQ(g.layout.attributes.size(), 3u);
+  EXPECT_EQ(g.layout.find("position")->format, VertexFormat::Unorm16x4);
+  EXPECT_EQ(g.layout.find("normal")->format, VertexFormat::Snorm16x2);
+  EXPECT_EQ(g.layout.find("uv0")->format, VertexFormat::Float16x2);
+  EXPECT_EQ(g.layout.stride, 16u);
+  EXPECT_EQ(decoded_triangles(g), source_triangles(cube(), 0));
+  const GeoBuffer bare = build_static(grid(3, 2))[0];
+  ASSERT_EQ(bare.layout.attributes.size(), 2u);
+  EXPECT_EQ(bare.layout.attributes[1].semantic, "normal");
+  EXPECT_EQ(bare.layout.stride, 12u);
+}
+
 TEST(ProgramStatic, CornersThatQuantiseEqualMerge) {
   // A quad as two triangles whose shared corners' normals differ by less than
   // a snorm8 step: 6 vertices as float32, 4 once quantised.
@@ -317,6 +342,7 @@ TEST(ProgramStatic, CornersThatQuantiseEqualMerge) {
   m.add_face({0, 2, 3}, {tilted, tilted, tilted}, {});
   ProgramOptions o;
   o.attributes = {"position", "normal"};
+  use_float32_storage(o);
   EXPECT_EQ(build_static(m, o)[0].vertex_count, 6u);
   o.normal = NormalStorage::snorm8;
   EXPECT_EQ(build_static(m, o)[0].vertex_count, 4u);
@@ -344,8 +370,7 @@ TEST(ProgramStatic, BadAttributeListsAreReported) {
 
 TEST(ProgramDynamic, PositionsHaveTheirOwnStreamAndTheSameTrianglesAsStatic) {
   Mesh m = cube({0, 1, 0, 1, 0, 1});
-  ProgramOptions o;
-  o.attributes = {"position", "normal", "uv0"};
+  ProgramOptions o = float32_layout();
   const std::vector<GeoBuffer> stat = build_static(m, o);
   const std::vector<GeoBuffer> dyn = build_dynamic(m, o);
   ASSERT_EQ(dyn.size(), stat.size());

@@ -44,7 +44,8 @@ std::vector<glm::vec3> unit_vectors() {
 
 TEST(VertexLayout, AttributesInTheGivenOrderEachAlignedTo4Bytes) {
   ProgramOptions o;
-  VertexLayout f = make_vertex_layout(o.attributes, o);
+  use_float32_storage(o);
+  VertexLayout f = make_vertex_layout({"position", "normal", "uv0"}, o);
   ASSERT_EQ(f.attributes.size(), 3u);
   EXPECT_EQ(f.find("normal")->offset, 12u);
   EXPECT_EQ(f.find("uv0")->offset, 24u);
@@ -69,6 +70,10 @@ TEST(VertexLayout, AttributesInTheGivenOrderEachAlignedTo4Bytes) {
             VertexFormat::Snorm8x4);
   o.normal = NormalStorage::float32;
   EXPECT_EQ(make_vertex_layout({"tangent"}, o).attributes[0].format, VertexFormat::Float32x4);
+  EXPECT_EQ(ProgramOptions{}.position, PositionStorage::unorm16);  // compact by default
+  EXPECT_EQ(ProgramOptions{}.normal, NormalStorage::oct16);
+  EXPECT_EQ(ProgramOptions{}.uv, UvStorage::float16);
+  EXPECT_EQ(ProgramOptions{}.color, ColorStorage::unorm8);
   EXPECT_THROW(make_vertex_layout({"position", "wobble"}, o), std::runtime_error);
   EXPECT_THROW(make_vertex_layout({"position", "position"}, o), std::runtime_error);
 }
