@@ -146,8 +146,10 @@ void warn_of_textures_without_uvs(const ResolvedExport& x, const JsonDocument& d
                                   const std::vector<const Material*>& materials, uint32_t slots,
                                   Diagnostics& diags) {
   if (!find_program_kind(x.decl.program)->vertex_layout || mesh.corner_count() == 0) return;
-  const std::vector<std::string> attrs = vertex_attributes(options.program, mesh);
-  const bool laid_out = std::find(attrs.begin(), attrs.end(), "uv0") != attrs.end();
+  // No list: the mesh's own attributes, so only the mesh can lack UVs.
+  const std::vector<std::string>& attrs = options.program.attributes;
+  const bool laid_out =
+      attrs.empty() || std::find(attrs.begin(), attrs.end(), "uv0") != attrs.end();
   if (laid_out && !mesh.corner_uv0.empty()) return;
   for (size_t k = 0; k < materials.size() && k < slots; ++k) {
     const std::string textured = textured_slot_names(*materials[k]);
