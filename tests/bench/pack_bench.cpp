@@ -32,7 +32,8 @@
 //
 // BM_PackSizeDefaults: the same for the pack of an export that sets nothing
 // (every attribute the grid has, compact, meshopt_zstd), read as a bake reads
-// it; `x_explicit` compares it with the explicit meshopt_zstd pack above.
+// it; `x_explicit` compares it with the explicit meshopt_zstd pack above and
+// `x_float32_zstd` gives how much bigger the float32 + zstd opt-out is.
 //
 // BM_PackDecode/<codec>: PackReader::decode of that chunk (checksum, codec,
 // size checks, a fresh vector), after one untimed call. Counters: `GB/s` of
@@ -334,58 +335,65 @@ BENCHMARK(BM_PackSize)
     ->Arg(int(GeoCompression::draco))
     ->Iterations(1);
 
-// The pack of an export of the grid that sets nothing ("program", "vertex"
-// and "compression" absent), through the same option reader as a bake.
-struct DefaultPack {
+// The pack of an export of the grid declared with `vertex` and `compression`
+// (null: absent), through the same option reader as a bake.
+struct ExportPack {
   std::vector<uint8_t> bytes;
   size_t chunk = 0;
   std::string layout;  // "position:unorm16x4 normal:snorm16x2 ..."
+  uint64_t stored_size() const {
+    return kiln::PackReader{std::span<const uint8_t>(bytes)}.chunk(chunk).stored_size;
+  }
 };
 
-const DefaultPack& default_pack() {
-  static const DefaultPack p = [] {
-    kiln::ExportDecl x;
-    x.name = "grid";
-    x.mesh = "grid";
-    kiln::JsonDocument doc;
-    kiln::Diagnostics diags;
-    kiln::ExportOptions o;
-    if (!kiln::read_export_options(x, doc, diags, o)) throw std::logic_error("default options");
-    std::vector<GeoBuffer> gbs = kiln::build_program(bumpy_grid(), o.program);
-    DefaultPack d;
-    for (const kiln::VertexAttribute& a : gbs.at(0).layout.attributes)
-      d.layout += (d.layout.empty() ? "" : " ") + a.semantic + ":" +
-                  kiln::attribute_format_name(kiln::AttributeFormat(a.format));
-    kiln::PackMeshExport e{"grid", "static", std::move(gbs), {nullptr}, o.compression};
-    d.bytes = kiln::build_pack(kiln::assemble_pack("bench", {e}, {}));
-    const kiln::PackReader r{std::span<const uint8_t>(d.bytes)};
-    d.chunk = r.find("geo/grid/0").value();
-    return d;
-  }();
-  return p;
+ExportPack export_pack(const nlohmann::json& vertex, const nlohmann::json& compression) {
+  kiln::ExportDecl x;
+  x.name = "grid";
+  x.mesh = "grid";
+  x.vertex = vertex;
+  x.compression = compression;
+  kiln::JsonDocument doc;
+  kiln::Diagnostics diags;
+  kiln::ExportOptions o;
+  if (!kiln::read_export_options(x, doc, diags, o)) throw std::logic_error("export options");
+  std::vector<GeoBuffer> gbs = kiln::build_program(bumpy_grid(), o.program);
+  ExportPack d;
+  for (const kiln::VertexAttribute& a : gbs.at(0).layout.attributes)
+    d.layout += (d.layout.empty() ? "" : " ") + a.semantic + ":" +
+                kiln::attribute_format_name(kiln::AttributeFormat(a.format));
+  kiln::PackMeshExport e{"grid", "static", std::move(gbs), {nullptr}, o.compression};
+  d.bytes = kiln::build_pack(kiln::assemble_pack("bench", {e}, {}));
+  const kiln::PackReader r{std::span<const uint8_t>(d.bytes)};
+  d.chunk = r.find("geo/grid/0").value();
+  return d;
 }
 
-// BM_PackSize for the export defaults: counters `kiln_bytes`,
-// `gltfpack_bytes`, `x_gltfpack` (target <= 0.9) and `x_explicit` = kiln_bytes
-// / the explicit compact meshopt_zstd pack's; the label gives the layout and
-// codec the defaults chose.
+// BM_PackSize for an export that sets nothing: counters `kiln_bytes`,
+// `gltfpack_bytes`, `x_gltfpack` (target <= 0.9), `x_explicit` = kiln_bytes /
+// the explicit compact meshopt_zstd pack's, and `x_float32_zstd` = the pack
+// of {"vertex": {"precision": "float32"}, "compression": "zstd"} (kiln's
+// defaults before they became compact) / kiln_bytes. The label gives the
+// layout and codec the defaults chose.
 void BM_PackSizeDefaults(benchmark::State& state) {
-  const DefaultPack& p = default_pack();
-  const kiln::PackReader r{std::span<const uint8_t>(p.bytes)};
+  static const ExportPack defaults = export_pack(nullptr, nullptr);
+  static const ExportPack float32 = export_pack({{"precision", "float32"}}, "zstd");
+  const kiln::PackReader r{std::span<const uint8_t>(defaults.bytes)};
   const GltfpackSize& g = gltfpack_sizes().grid_order;
   if (!g.error.empty()) {
     state.SkipWithError(g.error.c_str());
     return;
   }
-  for (auto _ : state) benchmark::DoNotOptimize(r.chunk(p.chunk).stored_size);
+  for (auto _ : state) benchmark::DoNotOptimize(r.chunk(defaults.chunk).stored_size);
   const GridPack& explicit_pack = grid_pack(GeoCompression::meshopt_zstd);
   const kiln::PackReader e{std::span<const uint8_t>(explicit_pack.bytes)};
-  const double kiln_bytes = double(r.chunk(p.chunk).stored_size);
+  const double kiln_bytes = double(defaults.stored_size());
   state.counters["kiln_bytes"] = kiln_bytes;
   state.counters["gltfpack_bytes"] = double(g.geometry);
   state.counters["x_gltfpack"] = kiln_bytes / double(g.geometry);
   state.counters["x_explicit"] = kiln_bytes / double(e.chunk(explicit_pack.chunk).stored_size);
-  state.SetLabel(p.layout + " stored as " + kiln::codec_name(r.chunk(p.chunk).codec));
+  state.counters["float32_zstd_bytes"] = double(float32.stored_size());
+  state.counters["x_float32_zstd"] = double(float32.stored_size()) / kiln_bytes;
+  state.SetLabel(defaults.layout + " stored as " + kiln::codec_name(r.chunk(defaults.chunk).codec));
 }
 BENCHMARK(BM_PackSizeDefaults)->Iterations(1);
 
