@@ -10,8 +10,9 @@
 namespace kiln {
 
 // The defaults are those of an export that sets nothing: every attribute the
-// mesh has in compact storage (ProgramOptions), meshopt_zstd for the programs
-// with a vertex layout (static, dynamic) and zstd for the others.
+// mesh has in compact storage (ProgramOptions) except a dynamic mesh's
+// float32 positions, meshopt_zstd for the programs with a vertex layout
+// (static, dynamic) and zstd for the others.
 struct ExportOptions {
   ProgramOptions program;
   GeoCompression compression = GeoCompression::meshopt_zstd;

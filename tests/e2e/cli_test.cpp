@@ -381,9 +381,12 @@ TEST(Cli, ProgramsSamplePacksEveryProgramWithItsLayoutAndCodec) {
 
   const json flag = geobuffers_of(s, "dynamic").at(0);
   EXPECT_TRUE(flag["dynamic"].get<bool>());
+  // No "vertex": float32 positions (rewritten every frame), the grid's
+  // normals and UVs compact beside them.
   EXPECT_EQ(formats_of(flag["layout"]), "position:float32x3 ");
   ASSERT_EQ(flag["streams"].size(), 1u);
   EXPECT_EQ(flag["streams"][0]["count"], flag["vertices"]);
+  EXPECT_EQ(formats_of(flag["streams"][0]["layout"]), "normal:snorm16x2 uv0:float16x2 ");
 
   // 13 x 13 grid points, one quad each, over the shared quad indices.
   const json grass = geobuffers_of(s, "sprites").at(0);

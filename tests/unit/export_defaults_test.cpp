@@ -197,6 +197,25 @@ TEST(ExportDefaults, ExplicitKeysOverrideThePrecisionAndTheAttributeSet) {
   EXPECT_EQ(layout_of(pb.geo), want);
 }
 
+TEST(ExportDefaults, DynamicPositionsStayFloat32UnlessAsked) {
+  EXPECT_EQ(read_options(nullptr).options.program.position, kiln::PositionStorage::unorm16);
+  kiln::ExportDecl x;
+  x.name = "x";
+  x.mesh = "m";
+  x.program = "dynamic";
+  kiln::JsonDocument doc;
+  kiln::Diagnostics diags;
+  kiln::ExportOptions d;
+  ASSERT_TRUE(kiln::read_export_options(x, doc, diags, d));
+  EXPECT_EQ(d.program.position, kiln::PositionStorage::float32);
+  EXPECT_EQ(d.program.normal, kiln::NormalStorage::oct16);
+  EXPECT_EQ(d.compression, kiln::GeoCompression::meshopt_zstd);
+  x.vertex = {{"position", "unorm16"}};
+  kiln::ExportOptions asked;
+  ASSERT_TRUE(kiln::read_export_options(x, doc, diags, asked));
+  EXPECT_EQ(asked.program.position, kiln::PositionStorage::unorm16);
+}
+
 TEST(ExportDefaults, AMeshWithoutTangentsUvsOrColoursStoresPositionAndNormal) {
   const Mesh cube = kiln::make_cube(glm::vec3(1.0f), glm::ivec3(1));
   Mesh bare = cube;
