@@ -102,8 +102,10 @@ void warn_of_textures_without_uvs(BakeRun& run, size_t i, uint32_t slots) {
   const Mesh& mesh = value_as<Mesh>(run, x.node);
   const ProgramKind* kind = find_program_kind(x.decl.program);
   if (!kind || !kind->vertex_layout || mesh.corner_count() == 0) return;
+  // No list: the mesh's own attributes, so only the mesh can lack UVs.
   const std::vector<std::string>& attrs = run.export_options[i].program.attributes;
-  const bool laid_out = std::find(attrs.begin(), attrs.end(), "uv0") != attrs.end();
+  const bool laid_out =
+      attrs.empty() || std::find(attrs.begin(), attrs.end(), "uv0") != attrs.end();
   if (laid_out && !mesh.corner_uv0.empty()) return;
   const std::vector<const Material*>& materials = out.mesh.materials;
   for (size_t k = 0; k < materials.size() && k < slots; ++k) {

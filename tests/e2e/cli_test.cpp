@@ -423,9 +423,12 @@ TEST(Cli, ProgramsSamplePacksEveryProgramWithItsLayoutAndCodec) {
 
   const json flag = geobuffers_of(s, "dynamic").at(0);
   EXPECT_TRUE(flag["dynamic"].get<bool>());
+  // No "vertex": float32 positions (rewritten every frame), the grid's
+  // normals and UVs compact beside them.
   EXPECT_EQ(formats_of(flag["layout"]), "position:float32x3 ");
   ASSERT_EQ(flag["streams"].size(), 1u);
   EXPECT_EQ(flag["streams"][0]["count"], flag["vertices"]);
+  EXPECT_EQ(formats_of(flag["streams"][0]["layout"]), "normal:snorm16x2 uv0:float16x2 ");
 
   // 13 x 13 grid points, one quad each, over the shared quad indices.
   const json grass = geobuffers_of(s, "sprites").at(0);
@@ -487,14 +490,16 @@ TEST(Cli, BadExportSettingsNameTheExportAndPointer) {
   std::ofstream(p) << R"({"kiln": 1, "name": "p",
     "ops": [{"id": "box", "op": "mesh.cube"}],
     "exports": [
-      {"name": "a", "mesh": "box", "vertex": {"normal": "oct12", "attributes": ["uv0"]}},
+      {"name": "a", "mesh": "box",
+       "vertex": {"normal": "oct12", "attributes": ["uv0"], "precision": "half"}},
       {"name": "b", "mesh": "box", "program": "outlines", "vertex": {"position": "unorm16"}},
       {"name": "c", "mesh": "box", "compression": "lz4", "sprites": {"size": 2}}]})";
   RunResult r = kiln({"check", p.string()});
   EXPECT_EQ(r.code, 1);
   for (const char* want :
-       {"/exports/0/vertex/normal", "/exports/0/vertex/attributes", "/exports/1/vertex",
-        "/exports/2/compression", "/exports/2/sprites", "export 'a'", "oct16", "meshopt_zstd"})
+       {"/exports/0/vertex/normal", "/exports/0/vertex/attributes", "/exports/0/vertex/precision",
+        "expected one of compact, float32", "/exports/1/vertex", "/exports/2/compression",
+        "/exports/2/sprites", "export 'a'", "oct16", "meshopt_zstd"})
     EXPECT_NE(r.err.find(want), std::string::npos) << want << "\n" << r.err;
   kiln::test::TempDir out;
   EXPECT_EQ(kiln({"bake", p.string(), "-o", out.path().string()}).code, 1);
