@@ -18,6 +18,7 @@ endforeach()
 # The set of files `kiln watch` watches is computed beside the command.
 target_sources(watched_files_test PRIVATE ${PROJECT_SOURCE_DIR}/baker/cli/watch.cpp
   ${PROJECT_SOURCE_DIR}/baker/cli/input_options.cpp
+  ${PROJECT_SOURCE_DIR}/baker/cli/pack_level_option.cpp
   ${PROJECT_SOURCE_DIR}/baker/cli/stop_signals.cpp)
 target_link_libraries(watched_files_test PRIVATE CLI11::CLI11)
 

@@ -231,7 +231,10 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
   std::vector<OutputFile> files;
   std::vector<PreviewBounds> export_bounds(graph.exports.size());
   PreviewBounds scene_bounds;
-  const Hash128 bundle_key = output_bundle_key(graph, project.name, opts);
+  const PackLevel pack_level =
+      opts.pack_level.value_or(project.pack_level.value_or(PackLevel::Default));
+  report.pack_build.level = pack_level;
+  const Hash128 bundle_key = output_bundle_key(graph, project.name, opts, pack_level);
   bool from_cache = false;
   if (opts.store)
     if (std::optional<std::vector<uint8_t>> bytes = opts.store->get("output", bundle_key)) {
@@ -447,8 +450,10 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
       // whole bake; the pack itself is that bake's to write.
       if (opts.store) {
         StoredChunkEncodings encodings(*opts.store);
-        arena.execute(
-            [&] { build_pack(assemble_pack(project.name, meshes, textures), &encodings); });
+        arena.execute([&] {
+          build_pack(assemble_pack(project.name, meshes, textures), &encodings, nullptr,
+                     pack_level);
+        });
       }
       for (size_t i = 0; i < graph.exports.size(); ++i)
         if (wanted[i])
@@ -481,7 +486,7 @@ BakeReport bake_project(const fs::path& path, const BakeOptions& opts, Diagnosti
               std::optional<StoredChunkEncodings> encodings;
               if (opts.store) encodings.emplace(*opts.store);
               pack = build_pack(assemble_pack(project.name, meshes, textures),
-                                encodings ? &*encodings : nullptr, &report.pack_build);
+                                encodings ? &*encodings : nullptr, &report.pack_build, pack_level);
             } catch (...) {
               pack_error = std::current_exception();
             }
@@ -665,6 +670,7 @@ nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_
       pj["pack"]["chunks_encoded"] = r.pack_build.chunks_encoded;
       pj["pack"]["chunks_cached"] = r.pack_build.chunks_cached;
       pj["pack"]["encode_ms"] = r.pack_build.encode_ms;
+      pj["pack"]["level"] = pack_level_name(r.pack_build.level);
     }
     if (r.ok && !r.scene.empty()) {
       json files = json::array();

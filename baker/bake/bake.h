@@ -48,6 +48,9 @@ struct BakeOptions {
   // whether `.gltf` files (with `.bin` and PNGs) are written beside the `.glb`.
   GltfWriteOptions preview;
   bool gltf_files = false;
+  // How hard the pack is compressed (--pack-level): this when given, else
+  // the project file's "pack": {"level"}, else PackLevel::Default.
+  std::optional<PackLevel> pack_level;
   // Op results are looked up here first and stored after running; null
   // bakes everything.
   ResultCache* cache = nullptr;
@@ -110,7 +113,8 @@ struct BakeReport {
   std::vector<OpReport> ops;  // ops that ran, in dependency order
   std::vector<ExportReport> exports;
   FileReport pack;
-  // How its chunks were encoded (all zero when the outputs came from the cache).
+  // How its chunks were encoded (but the level, all zero when the outputs
+  // came from the cache).
   PackBuildStats pack_build;
   std::vector<FileReport>
       scene;  // <project>.scene.glb (and .gltf files); empty without mesh exports

@@ -52,12 +52,13 @@ void add_export(Hasher& h, const Graph& graph, const ResolvedExport& x) {
 }  // namespace
 
 Hash128 output_bundle_key(const Graph& graph, const std::string& project_name,
-                          const BakeOptions& opts) {
+                          const BakeOptions& opts, PackLevel pack_level) {
   Hasher h;
   // The version: a new kiln may pack or preview the same values differently.
   h.add("kiln outputs 1 " KILN_VERSION);
   h.add(project_name);
   add_preview_options(h, opts);
+  h.add(pack_level_name(pack_level));
   for (const ResolvedExport& x : graph.exports) add_export(h, graph, x);
   return h.finish();
 }

@@ -41,10 +41,11 @@ struct OutputBundle {
 };
 
 // The cache key of a bake's outputs: kiln's version, the project name, the
-// preview options, and per export its declaration and the content hashes of
-// its mesh or texture and materials. Equal keys give equal outputs.
+// preview options, the pack level, and per export its declaration and the
+// content hashes of its mesh or texture and materials. Equal keys give equal
+// outputs.
 Hash128 output_bundle_key(const Graph& graph, const std::string& project_name,
-                          const BakeOptions& opts);
+                          const BakeOptions& opts, PackLevel pack_level);
 
 // Bytes of a bundle, and back; nullopt with `why` for bytes that are not one.
 std::vector<uint8_t> encode_output_bundle(const OutputBundle& bundle);

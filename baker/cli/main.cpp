@@ -19,6 +19,7 @@
 #include "baker/cli/explain.h"
 #include "baker/cli/input_options.h"
 #include "baker/cli/inspect.h"
+#include "baker/cli/pack_level_option.h"
 #include "baker/cli/progress.h"
 #include "baker/cli/serve.h"
 #include "baker/cli/stop_signals.h"
@@ -70,7 +71,8 @@ struct BakeArgs {
   bool gltf = false;
   bool preview_draco = false;
   bool preview_quantize = false;
-  std::string cache_dir;  // empty: default_cache_dir()
+  std::optional<PackLevel> pack_level;  // --pack-level; empty: the project's
+  std::string cache_dir;                // empty: default_cache_dir()
   bool no_cache = false;
   std::string shard;                     // "K/N", or empty
   std::vector<std::string> shard_costs;  // earlier --report files
@@ -152,6 +154,7 @@ int run_bake(const BakeArgs& a) {
     o.gltf_files = a.gltf;
     o.preview.draco = a.preview_draco;
     o.preview.quantize = a.preview_quantize;
+    o.pack_level = a.pack_level;
     o.cache = results.get();
     o.store = store;
     o.on_progress = [&](const BakeProgress& e) { progress.on_event(e); };
@@ -264,6 +267,7 @@ int main(int argc, char** argv) {
                      "Compress preview triangles with KHR_draco_mesh_compression");
   bake_cmd->add_flag("--preview-quantize", bake.preview_quantize,
                      "Store preview attributes as integers (KHR_mesh_quantization)");
+  add_pack_level_option(bake_cmd, bake.pack_level);
   CLI::Option* no_cache_flag = bake_cmd->add_flag(
       "--no-cache", bake.no_cache, "Compute every op; neither read nor fill the result cache");
   bake_cmd

@@ -18,6 +18,7 @@
 #include "baker/bake/bake.h"
 #include "baker/cache/local_cache.h"
 #include "baker/cache/result_store.h"
+#include "baker/cli/pack_level_option.h"
 #include "baker/cli/stop_signals.h"
 #include "formats/io/atomic_file.h"
 
@@ -206,6 +207,7 @@ class Watcher {
     o.gltf_files = a_.gltf;
     o.preview.draco = a_.preview_draco;
     o.preview.quantize = a_.preview_quantize;
+    o.pack_level = a_.pack_level;
     o.cache = results_.get();
     o.store = cache_.get();
     o.cancel = &cancel;
@@ -301,6 +303,7 @@ CLI::App* add_watch_command(CLI::App& app, WatchArgs& a) {
                 "Compress preview triangles with KHR_draco_mesh_compression");
   cmd->add_flag("--preview-quantize", a.preview_quantize,
                 "Store preview attributes as integers (KHR_mesh_quantization)");
+  add_pack_level_option(cmd, a.pack_level);
   cmd->add_flag("--no-cache", a.no_cache,
                 "Compute every op on every bake; neither read nor fill the result cache");
   cmd->add_option("--cache-dir", a.cache_dir,

@@ -6,12 +6,14 @@
 #include "baker/cli/input_options.h"
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "baker/ops/registry.h"
+#include "formats/pack/pack_level.h"
 #include "formats/project/project_file.h"
 
 namespace kiln {
@@ -24,7 +26,8 @@ struct WatchArgs {
   bool gltf = false;
   bool preview_draco = false;
   bool preview_quantize = false;
-  std::string cache_dir;  // empty: default_cache_dir()
+  std::optional<PackLevel> pack_level;  // --pack-level; empty: the project's
+  std::string cache_dir;                // empty: default_cache_dir()
   bool no_cache = false;
   InputArgs input;
 };

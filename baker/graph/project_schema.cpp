@@ -1,6 +1,7 @@
 #include "baker/graph/project_schema.h"
 
 #include "baker/graph/graph.h"
+#include "formats/pack/pack_level.h"
 #include "formats/project/project_file.h"
 
 namespace kiln {
@@ -147,7 +148,18 @@ json project_schema(const Registry& registry) {
             {"name", name},
             {"include", {{"type", "array"}, {"items", {{"type", "string"}, {"minLength", 1}}}}},
             {"ops", {{"type", "array"}, {"items", {{"oneOf", ops_any}}}}},
-            {"exports", {{"type", "array"}, {"items", exp}}}}}};
+            {"exports", {{"type", "array"}, {"items", exp}}},
+            {"pack",
+             {{"type", "object"},
+              {"additionalProperties", false},
+              {"description", "pack settings of the project file being baked"},
+              {"properties",
+               {{"level",
+                 {{"enum", kPackLevelNames},
+                  {"default", pack_level_name(PackLevel::Default)},
+                  {"description",
+                   "zstd effort: fast, default (within a few percent of max), max "
+                   "(smallest); kiln bake --pack-level overrides it"}}}}}}}}}};
 }
 
 }  // namespace kiln

@@ -4,7 +4,6 @@
 #include <string>
 
 #include <meshoptimizer.h>
-#include <zstd.h>
 
 #include "formats/pack/pack_bytes.h"
 #include "formats/pack/pack_chunks.h"
@@ -180,21 +179,6 @@ std::vector<uint8_t> decode_geobuffer_meshopt(std::span<const uint8_t> stored,
     }
     at += size;
   }
-  return out;
-}
-
-std::vector<uint8_t> decode_zstd_frame(std::span<const uint8_t> stored, uint64_t limit) {
-  unsigned long long size = ZSTD_getFrameContentSize(stored.data(), stored.size());
-  if (size == ZSTD_CONTENTSIZE_ERROR) throw PackError("zstd: not a zstd frame");
-  if (size == ZSTD_CONTENTSIZE_UNKNOWN)
-    throw PackError("zstd: the frame header does not record its content size");
-  if (size > limit)
-    throw PackError("zstd: the frame holds " + str(size) + " bytes, more than the " + str(limit) +
-                    " allowed");
-  std::vector<uint8_t> out(static_cast<size_t>(size));
-  size_t r = ZSTD_decompress(out.data(), out.size(), stored.data(), stored.size());
-  if (ZSTD_isError(r)) throw PackError(std::string("zstd: ") + ZSTD_getErrorName(r));
-  if (r != size) throw PackError("zstd: the frame decodes to fewer bytes than it records");
   return out;
 }
 

@@ -22,8 +22,4 @@ std::vector<uint8_t> encode_geobuffer_meshopt(std::span<const uint8_t> chunk);
 std::vector<uint8_t> decode_geobuffer_meshopt(std::span<const uint8_t> stored,
                                               uint64_t decoded_size);
 
-// Decodes one zstd frame whose header records its content size, which must be
-// at most `limit` bytes. Throws PackError.
-std::vector<uint8_t> decode_zstd_frame(std::span<const uint8_t> stored, uint64_t limit);
-
 }  // namespace kiln

@@ -18,6 +18,7 @@
 #include "formats/pack/draco_codec.h"
 #include "formats/pack/geobuffer_codec.h"
 #include "formats/pack/pack_bytes.h"
+#include "formats/pack/zstd_frames.h"
 
 namespace kiln {
 
@@ -59,6 +60,16 @@ ChunkStream::ChunkStream(std::span<const uint8_t> stored, Codec codec, uint64_t 
       return;
     }
     buffer_.resize(kStreamBufferSize);
+    // The frame headers must add up to the TOC's size before anything is
+    // decoded (they are also checked again as the frames decode).
+    try {
+      const uint64_t size = zstd_frames_content_size(stored_);
+      if (size != decoded_size_)
+        fail("the zstd frames hold " + std::to_string(size) +
+             " bytes, the table of contents says " + std::to_string(decoded_size_));
+    } catch (const PackError& e) {
+      fail(e.what());
+    }
   }
 }
 
@@ -137,8 +148,8 @@ bool ChunkStream::refill_meshopt() {
     } else if (codec_ == Codec::MeshoptZstd) {
       // Meshopt bytes are at most slightly larger than the chunk they encode
       // (the writer only keeps them when smaller), so twice the decoded size
-      // bounds what a frame may hold.
-      std::vector<uint8_t> inner = decode_zstd_frame(stored_, 2 * decoded_size_ + 65536);
+      // bounds what the frames may hold.
+      std::vector<uint8_t> inner = decode_zstd_frames(stored_, 2 * decoded_size_ + 65536);
       buffer_ = decode_geobuffer_meshopt(inner, decoded_size_);
     } else {
       buffer_ = decode_geobuffer_meshopt(stored_, decoded_size_);
@@ -162,9 +173,7 @@ bool ChunkStream::refill_meshopt() {
 bool ChunkStream::refill_zstd() {
   if (frame_done_) {
     finished_ = true;
-    if (in_pos_ != stored_.size()) {
-      fail(std::to_string(stored_.size() - in_pos_) + " bytes after the end of the zstd frame");
-    } else if (produced_ != decoded_size_) {
+    if (produced_ != decoded_size_) {
       fail("decodes to " + std::to_string(produced_) + " bytes, the table of contents says " +
            std::to_string(decoded_size_));
     }
@@ -182,7 +191,8 @@ bool ChunkStream::refill_zstd() {
       fail(std::string("zstd: ") + ZSTD_getErrorName(r));
       return false;
     }
-    if (r == 0) frame_done_ = true;
+    // A frame ended; with input left, the next call starts the next frame.
+    if (r == 0 && in.pos == in.size) frame_done_ = true;
     if (out.pos > 0) {
       produced_ += out.pos;
       if (produced_ > decoded_size_) {
@@ -194,7 +204,7 @@ bool ChunkStream::refill_zstd() {
       end = cursor + out.pos;
       return true;
     }
-    if (frame_done_) return refill_zstd();  // reports trailing bytes or a short frame
+    if (frame_done_) return refill_zstd();  // reports a short last frame
     if (in.pos == in.size) {
       // No input left and no output produced: zstd needs bytes the chunk lacks.
       fail("truncated zstd frame (decoded " + std::to_string(produced_) + " of " +

@@ -73,8 +73,8 @@ class ChunkStream {
   Codec codec_ = Codec::None;
   uint64_t decoded_size_ = 0;
   uint64_t produced_ = 0;
-  size_t in_pos_ = 0;  // stored bytes consumed by zstd
-  bool frame_done_ = false;
+  size_t in_pos_ = 0;        // stored bytes consumed by zstd
+  bool frame_done_ = false;  // the last frame ended
   bool finished_ = false;
   std::string error_;
   std::vector<uint8_t> buffer_;  // decoded bytes for zstd chunks, the whole chunk for meshopt ones

@@ -60,18 +60,41 @@ struct CCtxDeleter {
 };
 
 // Compresses `data` as one zstd frame. Single-threaded with explicit
-// parameters, so the frame depends only on the input and the library version.
-std::vector<uint8_t> compress(ZSTD_CCtx* cctx, const std::vector<uint8_t>& data,
-                              const std::string& label) {
-  ZSTD_CCtx_reset(cctx, ZSTD_reset_session_and_parameters);
-  ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, kPackZstdLevel);
-  ZSTD_CCtx_setParameter(cctx, ZSTD_c_nbWorkers, 0);
-  ZSTD_CCtx_setParameter(cctx, ZSTD_c_contentSizeFlag, 1);
-  ZSTD_CCtx_setParameter(cctx, ZSTD_c_checksumFlag, 0);  // the TOC holds an XXH3 checksum
+// parameters, so the frame depends only on the input, the level and the
+// library version.
+std::vector<uint8_t> compress_frame(std::span<const uint8_t> data, int level,
+                                    const std::string& label) {
+  std::unique_ptr<ZSTD_CCtx, CCtxDeleter> cctx(ZSTD_createCCtx());
+  if (!cctx) throw PackError("zstd: cannot create a compression context");
+  ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_compressionLevel, level);
+  ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_nbWorkers, 0);
+  ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_contentSizeFlag, 1);
+  ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_checksumFlag, 0);  // the TOC holds an XXH3 checksum
   std::vector<uint8_t> out(ZSTD_compressBound(data.size()));
-  size_t n = ZSTD_compress2(cctx, out.data(), out.size(), data.data(), data.size());
+  size_t n = ZSTD_compress2(cctx.get(), out.data(), out.size(), data.data(), data.size());
   if (ZSTD_isError(n)) throw PackError(label + ": zstd: " + ZSTD_getErrorName(n));
   out.resize(n);
+  return out;
+}
+
+// Compresses `data` as zstd frames of s.frame_bytes decoded bytes each (the
+// last one shorter), one TBB task per frame, concatenated in order: the
+// bytes do not depend on which thread compressed which frame.
+std::vector<uint8_t> compress(std::span<const uint8_t> data, const ZstdSettings& s,
+                              const std::string& label) {
+  if (s.frame_bytes == 0 || data.size() <= s.frame_bytes)
+    return compress_frame(data, s.level, label);
+  const size_t step = size_t(s.frame_bytes);
+  std::vector<std::vector<uint8_t>> frames((data.size() + step - 1) / step);
+  tbb::parallel_for(size_t(0), frames.size(), size_t(1), [&](size_t k) {
+    frames[k] = compress_frame(data.subspan(k * step, std::min(step, data.size() - k * step)),
+                               s.level, label);
+  });
+  size_t total = 0;
+  for (const std::vector<uint8_t>& f : frames) total += f.size();
+  std::vector<uint8_t> out;
+  out.reserve(total);
+  for (const std::vector<uint8_t>& f : frames) out.insert(out.end(), f.begin(), f.end());
   return out;
 }
 
@@ -82,16 +105,15 @@ struct EncodedChunk {
   uint64_t decoded_size = 0;   // what a reader gets back (Draco's differs from the input)
 };
 
-EncodedChunk encode_chunk(const PackChunkInput& c, const std::string& label) {
-  std::unique_ptr<ZSTD_CCtx, CCtxDeleter> cctx(ZSTD_createCCtx());
-  if (!cctx) throw PackError("zstd: cannot create a compression context");
+EncodedChunk encode_chunk(const PackChunkInput& c, PackLevel level, const std::string& label) {
+  const ZstdSettings zstd = zstd_settings(level, c.kind, c.codec);
   EncodedChunk out;
   out.decoded_size = c.data.size();
   std::vector<uint8_t> z;
   uint64_t decoded_size = c.data.size();
   Codec codec = c.codec;
   if (c.codec == Codec::Zstd) {
-    z = compress(cctx.get(), c.data, label);
+    z = compress(c.data, zstd, label);
   } else if (c.codec == Codec::Draco) {
     try {
       DracoEncoded d = encode_geobuffer_draco(c.data);
@@ -113,7 +135,7 @@ EncodedChunk encode_chunk(const PackChunkInput& c, const std::string& label) {
       throw PackError(label + ": " + e.what());
     }
     if (c.codec == Codec::MeshoptZstd) {
-      std::vector<uint8_t> zz = compress(cctx.get(), z, label);
+      std::vector<uint8_t> zz = compress(z, zstd, label);
       if (zz.size() < z.size())
         z = std::move(zz);
       else
@@ -165,14 +187,42 @@ std::optional<EncodedChunk> parse_encoding(std::span<const uint8_t> bytes,
 
 }  // namespace
 
-ChunkKey chunk_encoding_key(const PackChunkInput& chunk) {
+ZstdSettings zstd_settings(PackLevel level, ChunkKind kind, Codec codec) {
+  ZstdSettings s;
+  if (level == PackLevel::Max) return s;
+  s.frame_bytes = kPackFrameBytes;
+  if (level == PackLevel::Fast) {
+    s.level = 1;
+    return s;
+  }
+  // Default: per chunk kind and codec, the lowest level within a few percent
+  // of level 19 (docs/pack-performance.md, "Compression levels").
+  if (codec == Codec::MeshoptZstd)
+    s.level = 6;
+  else if (kind == ChunkKind::Texture)
+    s.level = 6;
+  else if (kind == ChunkKind::GeoBuffer)
+    s.level = 9;
+  else
+    s.level = 19;  // Meta and QuadIndices: small, and their time does not count
+  return s;
+}
+
+ChunkKey chunk_encoding_key(const PackChunkInput& chunk, PackLevel level) {
   XXH3_state_t state;
   XXH3_128bits_reset(&state);
-  const std::string versions =
-      "kiln chunk encoding " + std::to_string(kChunkEncodingVersion) + " zstd " +
-      std::to_string(ZSTD_versionNumber()) + " level " + std::to_string(kPackZstdLevel) +
-      " meshopt " + std::to_string(MESHOPTIMIZER_VERSION) + " draco " + draco_library_version() +
-      " codec " + std::to_string(uint32_t(chunk.codec)) + "\n";
+  // Codecs without zstd are the same at every level. A single frame at level
+  // 19 gives the text keys had before levels, so that earlier encodings stay
+  // usable.
+  const bool zstd = chunk.codec == Codec::Zstd || chunk.codec == Codec::MeshoptZstd;
+  const ZstdSettings s = zstd ? zstd_settings(level, chunk.kind, chunk.codec) : ZstdSettings{};
+  std::string settings = " level " + std::to_string(s.level);
+  if (s.frame_bytes != 0) settings += " frames of " + std::to_string(s.frame_bytes);
+  const std::string versions = "kiln chunk encoding " + std::to_string(kChunkEncodingVersion) +
+                               " zstd " + std::to_string(ZSTD_versionNumber()) + settings +
+                               " meshopt " + std::to_string(MESHOPTIMIZER_VERSION) + " draco " +
+                               draco_library_version() + " codec " +
+                               std::to_string(uint32_t(chunk.codec)) + "\n";
   XXH3_128bits_update(&state, versions.data(), versions.size());
   XXH3_128bits_update(&state, chunk.data.data(), chunk.data.size());
   const XXH128_hash_t h = XXH3_128bits_digest(&state);
@@ -180,7 +230,7 @@ ChunkKey chunk_encoding_key(const PackChunkInput& chunk) {
 }
 
 std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
-                                ChunkEncodingCache* cache, PackBuildStats* stats) {
+                                ChunkEncodingCache* cache, PackBuildStats* stats, PackLevel level) {
   std::set<std::string_view> names;
   for (size_t i = 0; i < chunks.size(); ++i) check_input(i, chunks[i], names);
   if (chunks.size() > UINT32_MAX) throw PackError("too many chunks");
@@ -196,7 +246,7 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
   };
   tbb::parallel_for(size_t(0), chunks.size(), size_t(1), [&](size_t i) {
     encoded[i].decoded_size = chunks[i].data.size();
-    if (encodable(i)) keys[i] = chunk_encoding_key(chunks[i]);
+    if (encodable(i)) keys[i] = chunk_encoding_key(chunks[i], level);
   });
   std::vector<size_t> first(chunks.size());  // the chunk whose encoding i takes
   std::vector<size_t> todo;                  // chunks to encode or look up
@@ -228,7 +278,7 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
             continue;
           }
       const auto t0 = std::chrono::steady_clock::now();
-      encoded[i] = encode_chunk(c, chunk_label(i, c.name));
+      encoded[i] = encode_chunk(c, level, chunk_label(i, c.name));
       encode_ms[i] =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       if (cache) cache->put(keys[i], serialize_encoding(encoded[i]));
@@ -238,6 +288,7 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
     if (first[i] != i) encoded[i] = encoded[first[i]];
   if (stats) {
     *stats = {};
+    stats->level = level;
     for (size_t i = 0; i < chunks.size(); ++i) {
       if (!encodable(i)) continue;
       if (encode_ms[i] < 0.0) {
@@ -292,8 +343,9 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
   return out;
 }
 
-void write_pack(const std::filesystem::path& path, const std::vector<PackChunkInput>& chunks) {
-  std::vector<uint8_t> bytes = build_pack(chunks);
+void write_pack(const std::filesystem::path& path, const std::vector<PackChunkInput>& chunks,
+                PackLevel level) {
+  std::vector<uint8_t> bytes = build_pack(chunks, nullptr, nullptr, level);
   write_file_atomic(path, bytes);
 }
 

@@ -9,12 +9,31 @@
 #include <vector>
 
 #include "formats/pack/pack_format.h"
+#include "formats/pack/pack_level.h"
 
 namespace kiln {
 
-// zstd level of Codec::Zstd chunks. Fixed, so a pack's bytes depend only on
-// its chunks (and the zstd library version).
+// zstd level of PackLevel::Max, for every chunk.
 inline constexpr int kPackZstdLevel = 19;
+
+// Decoded bytes per zstd frame when a level splits chunks (SPEC.md,
+// "Compression levels"). A constant, so that the frames, compressed in
+// parallel, do not depend on the thread count.
+inline constexpr uint64_t kPackFrameBytes = uint64_t(2) << 20;
+
+// How the zstd step of one chunk is done: the level, and the decoded bytes
+// per frame (0: the whole chunk as one frame).
+struct ZstdSettings {
+  int level = kPackZstdLevel;
+  uint64_t frame_bytes = 0;
+  bool operator==(const ZstdSettings&) const = default;
+};
+
+// The zstd settings a pack level uses for a chunk of this kind and codec
+// (only Codec::Zstd and Codec::MeshoptZstd use zstd). Max is level 19 in one
+// frame for every chunk, the other levels split big chunks into frames of
+// kPackFrameBytes.
+ZstdSettings zstd_settings(PackLevel level, ChunkKind kind, Codec codec);
 
 struct PackChunkInput {
   std::string name;  // unique within the pack, 1 to kMaxChunkName - 1 bytes, no NUL
@@ -38,9 +57,11 @@ struct ChunkKey {
 inline constexpr uint32_t kChunkEncodingVersion = 1;
 
 // XXH3-128 of everything a chunk's stored form depends on: its codec and
-// decoded bytes, kChunkEncodingVersion and the zstd, meshoptimizer and Draco
-// library versions. The name and kind do not count.
-ChunkKey chunk_encoding_key(const PackChunkInput& chunk);
+// decoded bytes, the zstd settings `level` gives it (so that levels whose
+// settings differ never share encodings), kChunkEncodingVersion and the zstd,
+// meshoptimizer and Draco library versions. The name does not count, nor the
+// kind but through the settings.
+ChunkKey chunk_encoding_key(const PackChunkInput& chunk, PackLevel level = PackLevel::Default);
 
 // Encodings kept from earlier builds. Encoding at zstd level 19 or Draco is
 // most of a pack's build time, and a re-bake usually changes few chunks;
@@ -56,20 +77,24 @@ class ChunkEncodingCache {
 
 // What one build_pack spent on encoding.
 struct PackBuildStats {
-  size_t chunks_encoded = 0;  // encoded by this build
-  size_t chunks_cached = 0;   // taken from the ChunkEncodingCache or an identical chunk
-  double encode_ms = 0.0;     // the encoded chunks' encoding times, summed
+  size_t chunks_encoded = 0;             // encoded by this build
+  size_t chunks_cached = 0;              // taken from the ChunkEncodingCache or an identical chunk
+  double encode_ms = 0.0;                // the encoded chunks' encoding times, summed
+  PackLevel level = PackLevel::Default;  // the level the pack was built at
 };
 
 // Serialises the chunks, in the given order, into pack bytes, encoding
-// chunks in parallel (TBB). Deterministic: the same chunks give the same
-// bytes, with or without a cache, whatever the thread count. Throws
-// PackError naming the chunk when a name, kind, codec or size is invalid.
+// chunks (and the frames of big chunks) in parallel (TBB) at `level`.
+// Deterministic: the same chunks and level give the same bytes, with or
+// without a cache, whatever the thread count. Throws PackError naming the
+// chunk when a name, kind, codec or size is invalid.
 std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
                                 ChunkEncodingCache* cache = nullptr,
-                                PackBuildStats* stats = nullptr);
+                                PackBuildStats* stats = nullptr,
+                                PackLevel level = PackLevel::Default);
 
 // build_pack, then an atomic write (temporary file and rename).
-void write_pack(const std::filesystem::path& path, const std::vector<PackChunkInput>& chunks);
+void write_pack(const std::filesystem::path& path, const std::vector<PackChunkInput>& chunks,
+                PackLevel level = PackLevel::Default);
 
 }  // namespace kiln

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "formats/io/atomic_file.h"
+#include "formats/pack/pack_level.h"
 
 namespace kiln {
 
@@ -215,7 +216,8 @@ class Loader {
       d_.error(doc(di), "", "", "expected a project object {\"kiln\": 1, ...}, " + found_text(top));
       return;
     }
-    check_keys(di, top, "", "", {"kiln", "name", "include", "ops", "exports"}, "a project file");
+    check_keys(di, top, "", "", {"kiln", "name", "include", "ops", "exports", "pack"},
+               "a project file");
 
     if (!top.contains("kiln")) {
       d_.error(doc(di), "", "", "missing \"kiln\": 1 (the project format version)");
@@ -241,12 +243,41 @@ class Loader {
     // reported in the included file, naming the definition that wins.
     if (top.contains("ops")) read_ops(di, top["ops"]);
     if (top.contains("include")) read_includes(di, top["include"]);
+    if (top.contains("pack")) read_pack(di, top["pack"], root);
     if (top.contains("exports")) {
       if (root)
         read_exports(di, top["exports"]);
       else if (!top["exports"].is_array())
         d_.error(doc(di), "/exports", "",
                  "expected an array of exports, " + found_text(top["exports"]));
+    }
+  }
+
+  // "pack": {"level": ...}, the root file's pack settings.
+  void read_pack(size_t di, const json& pack, bool root) {
+    if (!root) {
+      d_.error(doc(di), "/pack", "",
+               "\"pack\" applies to the project file being baked, not to an included file");
+      return;
+    }
+    if (!pack.is_object()) {
+      d_.error(doc(di), "/pack", "", "expected a pack settings object, " + found_text(pack));
+      return;
+    }
+    check_keys(di, pack, "/pack", "", {"level"}, "the pack settings");
+    if (!pack.contains("level") ||
+        !expect_string(di, pack["level"], "/pack/level", "", "a pack level"))
+      return;
+    const std::string name = pack["level"].get<std::string>();
+    std::vector<std::string> names(kPackLevelNames.begin(), kPackLevelNames.end());
+    if (std::optional<PackLevel> level = parse_pack_level(name)) {
+      p_.pack_level = level;
+    } else {
+      std::string list;
+      for (const std::string& n : names) list += (list.empty() ? "'" : ", '") + n + "'";
+      d_.error(doc(di), "/pack/level", "",
+               fmt::format("unknown pack level '{}' (expected one of {})", name, list),
+               did_you_mean(name, names));
     }
   }
 

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 
 #include "formats/io/limits.h"
 #include "formats/io/read_scope.h"
+#include "formats/pack/pack_level.h"
 #include "formats/project/diagnostics.h"
 #include "formats/project/json_source.h"
 
@@ -76,6 +78,8 @@ struct Project {
   std::vector<std::filesystem::path> doc_dirs;  // directory of each doc, for relative paths
   std::vector<OpDecl> ops;                      // root's ops first, then includes' in order
   std::vector<ExportDecl> exports;              // the root file's exports only
+  // The root file's "pack": {"level": ...}; nothing when it names none.
+  std::optional<PackLevel> pack_level;
   // Every project file reading went to, absolute: the root and each include
   // reached, also those missing or unparsable (what `kiln watch` watches).
   std::vector<std::filesystem::path> sources;

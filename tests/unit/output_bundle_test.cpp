@@ -70,13 +70,21 @@ TEST(OutputBundle, RejectsTruncatedBytesAndNamesOutsideTheOutputDirectory) {
   }
 }
 
-TEST(OutputBundle, KeyChangesWithPreviewOptions) {
+TEST(OutputBundle, KeyChangesWithPreviewOptionsAndPackLevel) {
+  using kiln::PackLevel;
   kiln::Graph g;
   kiln::BakeOptions a, b;
   b.preview.draco = true;
-  EXPECT_NE(kiln::output_bundle_key(g, "p", a), kiln::output_bundle_key(g, "p", b));
-  EXPECT_NE(kiln::output_bundle_key(g, "p", a), kiln::output_bundle_key(g, "q", a));
-  EXPECT_EQ(kiln::output_bundle_key(g, "p", a), kiln::output_bundle_key(g, "p", a));
+  auto key = [&](const char* name, const kiln::BakeOptions& o, PackLevel level) {
+    return kiln::output_bundle_key(g, name, o, level);
+  };
+  EXPECT_NE(key("p", a, PackLevel::Default), key("p", b, PackLevel::Default));
+  EXPECT_NE(key("p", a, PackLevel::Default), key("q", a, PackLevel::Default));
+  EXPECT_EQ(key("p", a, PackLevel::Default), key("p", a, PackLevel::Default));
+  // A pack of one level is never taken for another's.
+  EXPECT_NE(key("p", a, PackLevel::Default), key("p", a, PackLevel::Max));
+  EXPECT_NE(key("p", a, PackLevel::Default), key("p", a, PackLevel::Fast));
+  EXPECT_NE(key("p", a, PackLevel::Fast), key("p", a, PackLevel::Max));
 }
 
 kiln::ExportEntry sample_export() {

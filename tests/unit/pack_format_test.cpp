@@ -167,7 +167,11 @@ TEST(PackFormat, EncodingKeysDependOnCodecAndBytesNotOnName) {
   const PackChunkInput a{"a", ChunkKind::Meta, Codec::Zstd, text_bytes("{\"x\":1}")};
   PackChunkInput renamed = a;
   renamed.name = "b";
-  renamed.kind = ChunkKind::Texture;
+  // The kind counts only through the zstd settings of the level, which at
+  // Max are the same for every kind.
+  PackChunkInput other_kind = renamed;
+  other_kind.kind = ChunkKind::Texture;
+  EXPECT_EQ(chunk_encoding_key(a, PackLevel::Max), chunk_encoding_key(other_kind, PackLevel::Max));
   PackChunkInput other_codec = a;
   other_codec.codec = Codec::None;
   PackChunkInput other_bytes = a;
@@ -400,13 +404,17 @@ TEST(PackFormat, DecodedSizeMismatch) {
   Bytes more = pack;
   rewrite_entry(more, 3, stored, decoded + 1);
   PackReader a{std::span<const uint8_t>(more)};
-  EXPECT_NE(error_of([&] { a.decode(3); }).find("chunk 3 'geo/big/0': decodes to 300000 bytes"),
+  // The frame headers' content sizes are checked against the TOC first.
+  EXPECT_NE(error_of([&] { a.decode(3); })
+                .find("chunk 3 'geo/big/0': the zstd frames hold 300000 bytes, the table of "
+                      "contents says 300001"),
             std::string::npos)
       << error_of([&] { a.decode(3); });
   Bytes fewer = pack;
   rewrite_entry(fewer, 3, stored, decoded - 1);
   PackReader b{std::span<const uint8_t>(fewer)};
-  EXPECT_NE(error_of([&] { b.decode(3); }).find("decodes to more than"), std::string::npos);
+  EXPECT_NE(error_of([&] { b.decode(3); }).find("the table of contents says 299999"),
+            std::string::npos);
   Bytes cut = pack;
   rewrite_entry(cut, 3, stored - 3, decoded);
   PackReader c{std::span<const uint8_t>(cut)};

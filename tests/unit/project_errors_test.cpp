@@ -77,6 +77,43 @@ TEST(ProjectErrors, UnknownTopLevelKeySuggestsTheNearest) {
   EXPECT_EQ(d.hint, "did you mean 'exports'?");
 }
 
+TEST(ProjectErrors, PackLevelIsRead) {
+  auto c = check(kHead + "\"pack\": {\"level\": \"max\"}}");
+  for (const Diagnostic& d : c->diags.all()) ADD_FAILURE() << d.format();
+  EXPECT_EQ(c->project.pack_level, PackLevel::Max);
+  EXPECT_FALSE(check(kHead + "\"pack\": {}}")->project.pack_level.has_value());
+  EXPECT_FALSE(check("{\"kiln\": 1, \"name\": \"t\"}")->project.pack_level.has_value());
+}
+
+TEST(ProjectErrors, UnknownPackLevelSuggestsTheNearest) {
+  auto c = check(kHead + "\"pack\": {\"level\": \"maxx\"}}");
+  const Diagnostic& d = only_error(*c);
+  EXPECT_EQ(d.file, "p.kiln.json");
+  EXPECT_EQ(d.pointer, "/pack/level");
+  EXPECT_EQ(d.pos.line, 2);
+  EXPECT_EQ(d.pos.col, 19);
+  EXPECT_NE(d.message.find("unknown pack level 'maxx' (expected one of 'fast', 'default', 'max')"),
+            std::string::npos)
+      << d.message;
+  EXPECT_EQ(d.hint, "did you mean 'max'?");
+  EXPECT_EQ(only_error(*check(kHead + "\"pack\": {\"level\": 19}}")).pointer, "/pack/level");
+  EXPECT_EQ(only_error(*check(kHead + "\"pack\": \"max\"}")).pointer, "/pack");
+  EXPECT_EQ(only_error(*check(kHead + "\"pack\": {\"levle\": \"max\"}}")).pointer, "/pack/levle");
+}
+
+TEST(ProjectErrors, PackLevelInAnIncludedFile) {
+  test::TempDir dir;
+  dir.write("lib.kiln.json", R"({"kiln": 1, "name": "lib", "pack": {"level": "fast"}})");
+  const auto top =
+      dir.write("p.kiln.json", R"({"kiln": 1, "name": "p", "include": ["lib.kiln.json"]})");
+  Diagnostics diags;
+  load_project(top, diags);
+  ASSERT_EQ(diags.error_count(), 1u);
+  const Diagnostic& d = diags.all()[0];
+  EXPECT_EQ(std::filesystem::path(d.file).filename(), "lib.kiln.json");
+  EXPECT_EQ(d.pointer, "/pack");
+}
+
 TEST(ProjectErrors, WrongFormatVersion) {
   auto c = check("{\"kiln\": 2, \"name\": \"t\"}");
   const Diagnostic& d = first_error(*c);
