@@ -195,16 +195,14 @@ ZstdSettings zstd_settings(PackLevel level, ChunkKind kind, Codec codec) {
     s.level = 1;
     return s;
   }
-  // Default: per chunk kind and codec, the lowest level within a few percent
-  // of level 19 (docs/pack-performance.md, "Compression levels").
+  // Default: per chunk kind and codec, a level about ten times faster than
+  // 19 (docs/pack-performance.md, "Compression levels", has the sizes).
   if (codec == Codec::MeshoptZstd)
     s.level = 6;
-  else if (kind == ChunkKind::Texture)
-    s.level = 6;
-  else if (kind == ChunkKind::GeoBuffer)
-    s.level = 9;
+  else if (kind == ChunkKind::Meta)
+    s.level = 19;  // small JSON: its time does not count
   else
-    s.level = 19;  // Meta and QuadIndices: small, and their time does not count
+    s.level = 9;  // textures, float GeoBuffers, shared quad indices
   return s;
 }
 

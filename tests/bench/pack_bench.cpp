@@ -142,8 +142,8 @@ const char* codec_name(GeoCompression c) {
   return "?";
 }
 
-// A pack holding the quantised GeoBuffer stored with `compression`, and the
-// index of its GeoBuffer chunk.
+// A pack holding the quantised GeoBuffer stored with `compression` (pack
+// level max), and the index of its GeoBuffer chunk.
 struct GridPack {
   std::vector<uint8_t> bytes;
   size_t chunk = 0;
@@ -154,7 +154,9 @@ const GridPack& grid_pack(GeoCompression compression) {
   GridPack& p = packs[int(compression)];
   if (p.bytes.empty()) {
     kiln::PackMeshExport e{"grid", "static", {quantised_geobuffer()}, {nullptr}, compression};
-    p.bytes = kiln::build_pack(kiln::assemble_pack("bench", {e}, {}));
+    // At max, as the figures of docs/pack-performance.md were measured.
+    p.bytes = kiln::build_pack(kiln::assemble_pack("bench", {e}, {}), nullptr, nullptr,
+                               kiln::PackLevel::Max);
     const kiln::PackReader r{std::span<const uint8_t>(p.bytes)};
     p.chunk = r.find("geo/grid/0").value();
   }
