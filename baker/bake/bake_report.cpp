@@ -70,6 +70,7 @@ nlohmann::json report_json(const std::vector<BakeReport>& reports, double total_
       pj["pack"]["chunks_encoded"] = r.pack_build.chunks_encoded;
       pj["pack"]["chunks_cached"] = r.pack_build.chunks_cached;
       pj["pack"]["encode_ms"] = r.pack_build.encode_ms;
+      pj["pack"]["level"] = pack_level_name(r.pack_build.level);
     }
     if (r.ok && !r.scene.empty()) {
       json files = json::array();

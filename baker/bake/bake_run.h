@@ -55,7 +55,8 @@ class BakeRun {
   std::vector<ExportOptions> export_options;  // per export (mesh exports)
   std::vector<bool> wanted;                   // per export: baked by this run (a shard: some)
   bool sharded = false;
-  size_t first_new_diagnostic = 0;  // the first diagnostic a cached bake replays
+  PackLevel pack_level = PackLevel::Default;  // BakeOptions', else the project's, else default
+  size_t first_new_diagnostic = 0;            // the first diagnostic a cached bake replays
 
   // evaluate and exports
   PngCache pngs;                      // every texture's PNG, for exports and previews

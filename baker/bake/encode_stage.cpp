@@ -94,8 +94,10 @@ bool encode_shard(BakeRun& run, const PackInputs& in) {
   if (run.opts.store) {
     StoredChunkEncodings encodings(*run.opts.store);
     tbb::task_arena arena(run.report.threads);
-    arena.execute(
-        [&] { build_pack(assemble_pack(run.project.name, in.meshes, in.textures), &encodings); });
+    arena.execute([&] {
+      build_pack(assemble_pack(run.project.name, in.meshes, in.textures), &encodings, nullptr,
+                 run.pack_level);
+    });
   }
   for (size_t i = 0; i < run.graph.exports.size(); ++i)
     if (run.wanted[i])
@@ -134,7 +136,8 @@ bool encode_outputs(BakeRun& run) {
             std::optional<StoredChunkEncodings> encodings;
             if (run.opts.store) encodings.emplace(*run.opts.store);
             pack = build_pack(assemble_pack(run.project.name, in.meshes, in.textures),
-                              encodings ? &*encodings : nullptr, &run.report.pack_build);
+                              encodings ? &*encodings : nullptr, &run.report.pack_build,
+                              run.pack_level);
           } catch (...) {
             pack_error = std::current_exception();
           }

@@ -52,13 +52,14 @@ void add_export(Hasher& h, const Graph& graph, const ResolvedExport& x) {
 }  // namespace
 
 Hash128 output_bundle_key(const Graph& graph, const std::string& project_name,
-                          const BakeOptions& opts) {
+                          const BakeOptions& opts, PackLevel pack_level) {
   Hasher h;
   // The version: a new kiln may pack or preview the same values differently.
   // 2: a mesh export's defaults became every attribute, compact, meshopt_zstd.
   h.add("kiln outputs 2 " KILN_VERSION);
   h.add(project_name);
   add_preview_options(h, opts);
+  h.add(pack_level_name(pack_level));
   for (const ResolvedExport& x : graph.exports) add_export(h, graph, x);
   return h.finish();
 }
@@ -66,7 +67,8 @@ Hash128 output_bundle_key(const Graph& graph, const std::string& project_name,
 Hash128 export_entry_key(const Graph& graph, size_t export_index, const BakeOptions& opts) {
   const ResolvedExport& x = graph.exports.at(export_index);
   Hasher h;
-  h.add("kiln export 3 " KILN_VERSION);  // 3: defaults as for the outputs key; the preview mesh encoded
+  h.add("kiln export 3 " KILN_VERSION);  // 3: defaults as for the outputs key; the preview mesh
+                                         // encoded
   add_preview_options(h, opts);
   add_export(h, graph, x);
   // Previews name the op they show.

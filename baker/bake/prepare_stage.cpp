@@ -28,6 +28,10 @@ bool load_and_check(BakeRun& run) {
   run.wanted.assign(exports.size(), !run.sharded);
   if (run.sharded)
     for (size_t i : *run.opts.shard_exports) run.wanted.at(i) = true;
+  run.pack_level =
+      run.opts.pack_level.value_or(run.project.pack_level.value_or(PackLevel::Default));
+  // Reported even when the outputs come from the cache.
+  run.report.pack_build.level = run.pack_level;
   run.outputs.resize(exports.size());
   run.export_bounds.resize(exports.size());
   run.first_new_diagnostic = run.diags.all().size();
@@ -51,7 +55,7 @@ void warn_of_unreadable_bundle(BakeRun& run, const Hash128& key, const std::stri
 bool replay_cached_outputs(BakeRun& run) {
   if (!run.opts.store) return false;
   const double begin = run.now_ms();
-  const Hash128 key = output_bundle_key(run.graph, run.project.name, run.opts);
+  const Hash128 key = output_bundle_key(run.graph, run.project.name, run.opts, run.pack_level);
   std::optional<std::vector<uint8_t>> bytes = run.opts.store->get("output", key);
   if (!bytes) return false;
   std::string why;
@@ -91,7 +95,8 @@ void store_output_bundle(BakeRun& run) {
   for (size_t r : bake_roots(run.graph))
     for (const OpReport& o : run.report.ops)
       if (o.id == run.graph.nodes[r].id) bundle.ops.push_back(o);
-  run.opts.store->put("output", output_bundle_key(run.graph, project.name, run.opts),
+  run.opts.store->put("output",
+                      output_bundle_key(run.graph, project.name, run.opts, run.pack_level),
                       encode_output_bundle(bundle));
 }
 

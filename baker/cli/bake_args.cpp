@@ -1,5 +1,8 @@
 #include "baker/cli/bake_args.h"
 
+#include <string>
+#include <vector>
+
 #include <fmt/format.h>
 
 #include "baker/cache/remote_cache.h"
@@ -15,6 +18,13 @@ void add_output_options(CLI::App* cmd, OutputArgs& a) {
                 "Compress preview triangles with KHR_draco_mesh_compression");
   cmd->add_flag("--preview-quantize", a.preview_quantize,
                 "Store preview attributes as integers (KHR_mesh_quantization)");
+  const std::vector<std::string> levels(kPackLevelNames.begin(), kPackLevelNames.end());
+  cmd->add_option_function<std::string>(
+         "--pack-level", [&a](const std::string& name) { a.pack_level = parse_pack_level(name); },
+         "How hard the pack is compressed: fast, default or max (smallest, slowest); "
+         "overrides the project's \"pack\": {\"level\"}")
+      ->check(CLI::IsMember(levels))
+      ->type_name("LEVEL");
 }
 
 CLI::Option* add_cache_options(CLI::App* cmd, CacheFlags& a) {
@@ -60,6 +70,7 @@ BakeOptions bake_options(const OutputArgs& output, const InputArgs& input,
   o.gltf_files = output.gltf;
   o.preview.draco = output.preview_draco;
   o.preview.quantize = output.preview_quantize;
+  o.pack_level = output.pack_level;
   o.cache = caches.results();
   o.store = caches.store();
   return o;

@@ -1,9 +1,11 @@
 // The options every command that bakes takes the same way, declared once:
-// where and how outputs are written (-o, -j, --gltf, --preview-*) and the
+// where and how outputs are written (-o, -j, --gltf, --preview-*,
+// --pack-level) and the
 // caches (--cache-dir, --no-cache, --remote-cache, --remote-cache-readonly).
 // `kiln bake`, `watch` and `serve` add both, `explain` the caches.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -20,6 +22,7 @@ struct OutputArgs {
   bool gltf = false;
   bool preview_draco = false;
   bool preview_quantize = false;
+  std::optional<PackLevel> pack_level;  // --pack-level; empty: the project's
 };
 
 struct CacheFlags {
@@ -29,7 +32,8 @@ struct CacheFlags {
   bool remote_read_only = false;
 };
 
-// Adds -o/--out, -j/--jobs, --gltf, --preview-draco and --preview-quantize.
+// Adds -o/--out, -j/--jobs, --gltf, --preview-draco, --preview-quantize and
+// --pack-level (fast|default|max; any other value is a usage error).
 void add_output_options(CLI::App* cmd, OutputArgs& args);
 
 // Adds --cache-dir, --no-cache, --remote-cache and --remote-cache-readonly;
