@@ -4,6 +4,8 @@
 #include <map>
 #include <stdexcept>
 
+#include <tbb/task_arena.h>
+
 #include <nlohmann/json.hpp>
 
 #include "formats/pack/draco_codec.h"
@@ -26,7 +28,8 @@ json vec_json(const glm::vec4& v) {
 // Texture chunks, each stored once per (content, encoding).
 class TextureChunks {
  public:
-  explicit TextureChunks(std::vector<PackChunkInput>& chunks) : chunks_(chunks) {}
+  TextureChunks(std::vector<PackChunkInput>& chunks, TextureChunkMemo* memo)
+      : chunks_(chunks), memo_(memo) {}
 
   // Returns the chunk name, or null json for an unused slot.
   json add(const Texture* tex, const Hash128& hash, bool srgb) {
@@ -35,17 +38,38 @@ class TextureChunks {
     name += srgb ? "-srgb" : "-linear";
     name += storage_suffix(tex->storage);
     if (names_.emplace(name, chunks_.size()).second)
-      chunks_.push_back({name, ChunkKind::Texture, Codec::Zstd, encode_texture(*tex, srgb)});
+      chunks_.push_back({name, ChunkKind::Texture, Codec::Zstd,
+                         memo_ ? memo_->get(name, *tex, srgb) : encode_texture(*tex, srgb)});
     return name;
   }
   json add(const MaterialTexture& t, bool srgb) { return add(t.texture.get(), t.hash, srgb); }
 
  private:
   std::vector<PackChunkInput>& chunks_;
+  TextureChunkMemo* memo_;
   std::map<std::string, size_t> names_;
 };
 
 }  // namespace
+
+std::vector<uint8_t> TextureChunkMemo::get(const std::string& name, const Texture& texture,
+                                           bool srgb) {
+  Entry* e;
+  {
+    std::lock_guard lock(mutex_);
+    std::unique_ptr<Entry>& slot = entries_[name];
+    if (!slot) slot = std::make_unique<Entry>();
+    e = slot.get();
+  }
+  // Isolated: while encode_texture's parallel loops wait, this thread may
+  // only take their own tasks, never another that would ask for this entry
+  // and wait on the once_flag it holds.
+  std::call_once(e->once, [&] {
+    tbb::this_task_arena::isolate([&] { e->data = encode_texture(texture, srgb); });
+  });
+  if (hand_over_) return std::move(e->data);
+  return e->data;
+}
 
 Codec geo_codec(GeoCompression compression) {
   switch (compression) {
@@ -65,9 +89,10 @@ Codec geo_codec(GeoCompression compression) {
 
 std::vector<PackChunkInput> assemble_pack(const std::string& project_name,
                                           const std::vector<PackMeshExport>& meshes,
-                                          const std::vector<PackTextureExport>& textures) {
+                                          const std::vector<PackTextureExport>& textures,
+                                          TextureChunkMemo* memo) {
   std::vector<PackChunkInput> chunks(1);  // "meta" first, filled in last
-  TextureChunks tex_chunks(chunks);
+  TextureChunks tex_chunks(chunks, memo);
   json materials = json::array();
   std::map<const Material*, size_t> material_index;
   auto material_of = [&](const Material* m) -> json {

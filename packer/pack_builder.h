@@ -2,6 +2,10 @@
 // once however many materials use it), materials and the export table.
 #pragma once
 
+#include <atomic>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -36,6 +40,28 @@ struct PackTextureExport {
   Hash128 hash;
 };
 
+// Texture chunk data by chunk name, encoded once (mips and BC blocks are most
+// of a pack's assembly) however many times packs holding the texture are
+// assembled; safe from several threads.
+class TextureChunkMemo {
+ public:
+  // The chunk data of `texture` named `name`, encoded by the first caller.
+  std::vector<uint8_t> get(const std::string& name, const Texture& texture, bool srgb);
+
+  // From now on each get hands its entry's data over instead of copying it:
+  // for the last assembly, so that the data is not held twice.
+  void hand_over() { hand_over_ = true; }
+
+ private:
+  struct Entry {
+    std::once_flag once;
+    std::vector<uint8_t> data;
+  };
+  std::mutex mutex_;
+  std::map<std::string, std::unique_ptr<Entry>> entries_;
+  std::atomic<bool> hand_over_{false};
+};
+
 // Builds the chunk list of a pack (deterministic: the same exports give the
 // same chunks). Chunk names: "meta", "geo/<export>/<i>", "tex/<hash>-<srgb|linear>" plus
 // storage_suffix, and "geo/quads" (a QuadIndices chunk, named by the meta's
@@ -44,8 +70,10 @@ struct PackTextureExport {
 // Throws std::runtime_error naming the export and program when an export asks
 // for draco and one of its GeoBuffers cannot take it (lines, shared quads, no
 // position, dynamic, vertex-referencing streams).
+// With `memo`, texture chunk data comes from there.
 std::vector<PackChunkInput> assemble_pack(const std::string& project_name,
                                           const std::vector<PackMeshExport>& meshes,
-                                          const std::vector<PackTextureExport>& textures);
+                                          const std::vector<PackTextureExport>& textures,
+                                          TextureChunkMemo* memo = nullptr);
 
 }  // namespace kiln

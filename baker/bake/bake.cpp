@@ -15,8 +15,20 @@ namespace kiln {
 namespace fs = std::filesystem;
 
 BakeRun::BakeRun(const fs::path& p, const BakeOptions& o, Diagnostics& d)
-    : path(p), opts(o), diags(d), pngs(o.store), t0_(std::chrono::steady_clock::now()) {
+    : path(p),
+      opts(o),
+      diags(d),
+      pngs(o.store),
+      stored_chunks(o.store ? std::optional<StoredChunkEncodings>(std::in_place, *o.store)
+                            : std::nullopt),
+      chunk_encodings(stored_chunks ? &*stored_chunks : nullptr),
+      t0_(std::chrono::steady_clock::now()) {
   report.file = p;
+}
+
+void BakeRun::add_early_encode_ms(double ms) {
+  std::lock_guard lock(stages_mutex_);
+  early_encode_ms += ms;
 }
 
 double BakeRun::now_ms() const {

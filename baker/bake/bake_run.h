@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "baker/bake/export_options.h"
 #include "baker/bake/png_cache.h"
 #include "baker/bake/preview.h"
+#include "baker/cache/chunk_store.h"
 #include "packer/pack_builder.h"
 
 namespace kiln {
@@ -59,7 +61,12 @@ class BakeRun {
   size_t first_new_diagnostic = 0;            // the first diagnostic a cached bake replays
 
   // evaluate and exports
-  PngCache pngs;                      // every texture's PNG, for exports and previews
+  PngCache pngs;  // every texture's PNG, for exports and previews
+  // Pack chunk encodings made as exports are built, in front of the store's.
+  std::optional<StoredChunkEncodings> stored_chunks;
+  BakeChunkEncodings chunk_encodings;
+  TextureChunkMemo texture_chunks;    // texture chunk data, for the early and the final assembly
+  double early_encode_ms = 0.0;       // their encoding time, summed (under stages_mutex_)
   std::vector<Value> root_values;     // by node: the values of the roots, kept to the end
   std::vector<ExportOutput> outputs;  // per export
   std::atomic<size_t> preview_meshes_encoded{0};
@@ -76,6 +83,8 @@ class BakeRun {
   void time_stage(const std::string& name, double begin, double end);
   // Whether BakeOptions::cancel asks to stop; sets report.cancelled.
   bool stop_requested();
+  // Adds the time of encoding an export's chunks early; safe from several threads.
+  void add_early_encode_ms(double ms);
   // The pointer that errors about an output of `owner` point at.
   std::string pointer_of(size_t owner) const;
 

@@ -89,14 +89,29 @@ bool check_file_names(BakeRun& run) {
   return !run.diags.has_errors();
 }
 
+// The pack, its chunks mostly encoded already as the exports were built. The
+// report counts those as encoded by this bake, not as found in a cache.
+std::vector<uint8_t> build_pack_from_early_encodings(BakeRun& run, const PackInputs& in) {
+  const size_t early_before = run.chunk_encodings.own_hits();
+  run.texture_chunks.hand_over();  // the last assembly: nothing asks for them after it
+  PackBuildStats& stats = run.report.pack_build;
+  std::vector<uint8_t> pack =
+      build_pack(assemble_pack(run.project.name, in.meshes, in.textures, &run.texture_chunks),
+                 &run.chunk_encodings, &stats, run.pack_level);
+  const size_t early = run.chunk_encodings.own_hits() - early_before;
+  stats.chunks_encoded += early;
+  stats.chunks_cached -= early;
+  stats.encode_ms += run.early_encode_ms;
+  return pack;
+}
+
 // A shard's pack chunks go to the cache for the whole bake to take.
 bool encode_shard(BakeRun& run, const PackInputs& in) {
   if (run.opts.store) {
-    StoredChunkEncodings encodings(*run.opts.store);
     tbb::task_arena arena(run.report.threads);
     arena.execute([&] {
-      build_pack(assemble_pack(run.project.name, in.meshes, in.textures), &encodings, nullptr,
-                 run.pack_level);
+      build_pack(assemble_pack(run.project.name, in.meshes, in.textures, &run.texture_chunks),
+                 &run.chunk_encodings, nullptr, run.pack_level);
     });
   }
   for (size_t i = 0; i < run.graph.exports.size(); ++i)
@@ -133,11 +148,7 @@ bool encode_outputs(BakeRun& run) {
         },
         [&] {
           try {
-            std::optional<StoredChunkEncodings> encodings;
-            if (run.opts.store) encodings.emplace(*run.opts.store);
-            pack = build_pack(assemble_pack(run.project.name, in.meshes, in.textures),
-                              encodings ? &*encodings : nullptr, &run.report.pack_build,
-                              run.pack_level);
+            pack = build_pack_from_early_encodings(run, in);
           } catch (...) {
             pack_error = std::current_exception();
           }

@@ -1,6 +1,7 @@
 #include "baker/bake/export_stage.h"
 
 #include <algorithm>
+#include <exception>
 #include <optional>
 
 #include <fmt/format.h>
@@ -82,6 +83,29 @@ void build_texture_export(BakeRun& run, size_t i, ExportOutput& out) {
   const Hash128& hash = run.graph.nodes[x.node].hash;
   out.texture = {x.decl.name, &tex, hash};
   out.files.push_back({x.decl.name + ".png", run.pngs.get(hash, tex)});
+}
+
+// The export's pack chunks (its GeoBuffers, its texture or its materials'
+// textures) encoded now, beside the ops still running, into
+// run.chunk_encodings, where the pack finds them.
+void encode_pack_chunks(BakeRun& run, ExportOutput& out) {
+  std::vector<PackMeshExport> meshes;
+  std::vector<PackTextureExport> textures;
+  if (out.is_mesh)
+    meshes.push_back(std::move(out.mesh));  // moved back below: previews point into it
+  else
+    textures.push_back(out.texture);
+  PackBuildStats stats;
+  std::exception_ptr error;
+  try {
+    build_pack(assemble_pack(run.project.name, meshes, textures, &run.texture_chunks),
+               &run.chunk_encodings, &stats, run.pack_level);
+  } catch (...) {
+    error = std::current_exception();
+  }
+  if (out.is_mesh) out.mesh = std::move(meshes[0]);
+  if (error) std::rethrow_exception(error);
+  run.add_early_encode_ms(stats.encode_ms);
 }
 
 // The names of the textured slots of `m`, or "" when it has none.
@@ -167,6 +191,7 @@ void build_export(BakeRun& run, size_t i) {
       build_mesh_export(run, i, out);
     else
       build_texture_export(run, i, out);
+    encode_pack_chunks(run, out);
   } catch (const std::exception& e) {
     out.error = e.what();
   }
