@@ -54,21 +54,16 @@ class TextureChunks {
 
 std::vector<uint8_t> TextureChunkMemo::get(const std::string& name, const Texture& texture,
                                            bool srgb) {
-  Entry* e;
-  {
-    std::lock_guard lock(mutex_);
-    std::unique_ptr<Entry>& slot = entries_[name];
-    if (!slot) slot = std::make_unique<Entry>();
-    e = slot.get();
-  }
   // Isolated: while encode_texture's parallel loops wait, this thread may
   // only take their own tasks, never another that would ask for this entry
   // and wait on the once_flag it holds.
-  std::call_once(e->once, [&] {
-    tbb::this_task_arena::isolate([&] { e->data = encode_texture(texture, srgb); });
+  std::vector<uint8_t>& data = data_.get(name, [&] {
+    std::vector<uint8_t> out;
+    tbb::this_task_arena::isolate([&] { out = encode_texture(texture, srgb); });
+    return out;
   });
-  if (hand_over_) return std::move(e->data);
-  return e->data;
+  if (hand_over_) return std::move(data);
+  return data;
 }
 
 Codec geo_codec(GeoCompression compression) {

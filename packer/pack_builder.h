@@ -3,15 +3,13 @@
 #pragma once
 
 #include <atomic>
-#include <map>
-#include <memory>
-#include <mutex>
 #include <string>
 #include <vector>
 
 #include "baker/graph/hash.h"
 #include "baker/material/material.h"
 #include "baker/texture/texture.h"
+#include "formats/io/once_map.h"
 #include "formats/pack/pack_writer.h"
 #include "packer/geobuffer.h"
 
@@ -53,12 +51,7 @@ class TextureChunkMemo {
   void hand_over() { hand_over_ = true; }
 
  private:
-  struct Entry {
-    std::once_flag once;
-    std::vector<uint8_t> data;
-  };
-  std::mutex mutex_;
-  std::map<std::string, std::unique_ptr<Entry>> entries_;
+  OnceMap<std::string, std::vector<uint8_t>> data_;
   std::atomic<bool> hand_over_{false};
 };
 

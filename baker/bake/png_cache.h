@@ -4,13 +4,11 @@
 #pragma once
 
 #include <cstdint>
-#include <map>
-#include <memory>
-#include <mutex>
 #include <vector>
 
 #include "baker/graph/hash.h"
 #include "baker/texture/texture.h"
+#include "formats/io/once_map.h"
 
 namespace kiln {
 
@@ -25,13 +23,8 @@ class PngCache {
   const std::vector<uint8_t>& get(const Hash128& hash, const Texture& texture);
 
  private:
-  struct Entry {
-    std::once_flag once;
-    std::vector<uint8_t> png;
-  };
   CacheStore* store_;
-  std::mutex mutex_;
-  std::map<Hash128, std::unique_ptr<Entry>> entries_;
+  OnceMap<Hash128, std::vector<uint8_t>> pngs_;
 };
 
 }  // namespace kiln

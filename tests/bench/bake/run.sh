@@ -55,12 +55,19 @@ if command -v blender >/dev/null; then
 else
   row "kiln bake subdivide (cold)" "$sub_s" "$sub_kb" "blender not installed"
 fi
-python3 - "$work/subdivide.json" <<'PY'
+python3 - "$work/subdivide.json" "$sub_kb" <<'PY'
 import json, sys
 p = json.load(open(sys.argv[1]))["projects"][0]
 st = p["stages"]
 after = p["ms"] - p["stage_spans"]["evaluate"][1]
 print(f"|   stages (ms) | {', '.join(f'{k} {v:.0f}' for k, v in st.items())} | | after evaluate: {after:.0f} ms |")
+# Peak memory against what the job must hold: the final mesh (the last op's
+# result) and every file written.
+mesh = max(o["output_bytes"] for o in p["ops"])
+files = p["pack"]["bytes"] + sum(f["bytes"] for e in p["exports"] for f in e["files"])
+files += sum(f["bytes"] for f in p.get("scene", {}).get("files", []))
+rss = int(sys.argv[2]) * 1024
+print(f"|   memory | final mesh {mesh / 2**20:.0f} MiB + outputs {files / 2**20:.0f} MiB | | peak RSS {rss / (mesh + files):.2f} x that |")
 print(f"|   pack | {p['pack']['bytes']:,} bytes | | |")
 PY
 gltfpack="$root/tests/tools/node_modules/gltfpack/cli.js"
