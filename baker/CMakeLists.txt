@@ -26,8 +26,12 @@ target_include_directories(kiln_oiio_objects PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kiln_oiio_objects PUBLIC OpenImageIO::OpenImageIO glm::glm)
 add_library(kiln_oiio MODULE $<TARGET_OBJECTS:kiln_oiio_objects>)
 target_link_libraries(kiln_oiio PRIVATE OpenImageIO::OpenImageIO)
-# Every symbol it uses must come from its own libraries: it cannot count on kiln's.
-target_link_options(kiln_oiio PRIVATE "LINKER:-z,defs")
+# Every symbol it uses must come from its own libraries: it cannot count on
+# kiln's. Not checked in sanitizer builds, where the sanitizers' runtime
+# comes with the executable that loads the module.
+if(NOT (KILN_SANITIZE OR KILN_BUILD_FUZZ))
+  target_link_options(kiln_oiio PRIVATE "LINKER:-z,defs")
+endif()
 set_target_properties(kiln_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 install(TARGETS kiln_oiio LIBRARY DESTINATION lib/kiln)
 add_library(kiln_oiio_linked INTERFACE)

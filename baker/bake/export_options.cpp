@@ -117,7 +117,7 @@ bool read_export_options(const ExportDecl& x, const JsonDocument& doc, Diagnosti
 
   // A dynamic mesh's positions are rewritten every frame and may leave the
   // box a unorm16 decode is fitted to, so they stay float32 unless asked.
-  if (p.program == "dynamic") p.position = PositionStorage::float32;
+  if (kind && kind->moving_positions) p.position = PositionStorage::float32;
   if (r.object(x.vertex, "/vertex",
                {"attributes", "precision", "position", "normal", "uv", "color"})) {
     const json& v = x.vertex;

@@ -300,6 +300,25 @@ int PreviewBuilder::material_for(const Material* m, bool lines) {
   return it->second;
 }
 
+// The preview geometry of one GeoBuffer of a program of this shape.
+static GltfPrimitive primitive_of(ProgramShape shape, const GeoBuffer& gb, bool tangents_are_real) {
+  switch (shape) {
+    case ProgramShape::sprite_quads:
+      return quad_primitive(gb, false);
+    case ProgramShape::tree_quads:
+      return quad_primitive(gb, true);
+    case ProgramShape::thick_lines:
+      return thickline_primitive(gb);
+    case ProgramShape::edge_lines:
+      return edge_primitive(gb);
+    case ProgramShape::shadow_volume:
+      return shadow_primitive(gb);
+    case ProgramShape::surface:
+      break;
+  }
+  return surface_primitive(gb, tangents_are_real);
+}
+
 // What a viewer's users need to trace a mesh back to its export and op.
 static nlohmann::json preview_extras(const PreviewSource& source) {
   return {{"program", source.program}, {"op", source.op_id}, {"op_hash", source.op_hash}};
@@ -309,20 +328,10 @@ GltfMesh preview_gltf_mesh(const PreviewSource& source) {
   GltfMesh mesh;
   mesh.name = source.name;
   mesh.extras = preview_extras(source);
-  const std::string& program = source.program;
-  const ProgramKind* kind = find_program_kind(program);
+  const ProgramKind* kind = find_program_kind(source.program);
   for (const GeoBuffer& gb : *source.geobuffers) {
-    GltfPrimitive p;
-    if (program == "sprites" || program == "trees")
-      p = quad_primitive(gb, program == "trees");
-    else if (program == "thicklines")
-      p = thickline_primitive(gb);
-    else if (program == "outlines" || program == "finns")
-      p = edge_primitive(gb);
-    else if (program == "shadow")
-      p = shadow_primitive(gb);
-    else
-      p = surface_primitive(gb, source.mesh_has_tangents);
+    GltfPrimitive p =
+        primitive_of(kind ? kind->shape : ProgramShape::surface, gb, source.mesh_has_tangents);
     if (p.indices.empty()) continue;
     const bool unshaded = kind && !kind->shaded;
     p.material =
