@@ -253,6 +253,12 @@ glm::vec4 read_attribute(const VertexLayout& layout, const uint8_t* element,
                          const std::string& semantic, const PositionDecode& decode) {
   const VertexAttribute* a = layout.find(semantic);
   if (!a) throw std::runtime_error("layout has no '" + semantic + "' attribute");
+  return read_attribute(*a, element, decode);
+}
+
+glm::vec4 read_attribute(const VertexAttribute& attribute, const uint8_t* element,
+                         const PositionDecode& decode) {
+  const VertexAttribute* a = &attribute;
   const uint8_t* p = element + a->offset;
   glm::vec4 out(0.0f);
   switch (a->format) {

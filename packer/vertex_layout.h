@@ -47,6 +47,11 @@ void write_vertex(const VertexLayout& layout, const CornerValues& v, const Posit
 glm::vec4 read_attribute(const VertexLayout& layout, const uint8_t* element,
                          const std::string& semantic, const PositionDecode& decode);
 
+// The same for an attribute already found in the layout (no name lookup per
+// element, for reading whole buffers).
+glm::vec4 read_attribute(const VertexAttribute& attribute, const uint8_t* element,
+                         const PositionDecode& decode);
+
 // The encodings, exposed for tests.
 void encode_oct16(const glm::vec3& n, int16_t out[2]);
 glm::vec3 decode_oct16(const int16_t in[2]);

@@ -7,6 +7,9 @@
 #include <limits>
 #include <stdexcept>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "baker/mesh/tangents.h"
 #include "packer/program_kinds.h"
 #include "packer/vertex_layout.h"
@@ -38,10 +41,16 @@ class VertexReader {
       layout = &extra_->layout;
       base = extra_->bytes.data();
     }
+    const VertexAttribute& a = *layout->find(semantic);
+    const size_t stride = layout->stride;
     std::vector<glm::vec4> out(gb_.vertex_count);
-    for (uint32_t v = 0; v < gb_.vertex_count; ++v)
-      out[v] =
-          read_attribute(*layout, base + size_t(v) * layout->stride, semantic, gb_.position_decode);
+    // Each vertex on its own: the values do not depend on the thread count.
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, gb_.vertex_count, 4096),
+                      [&](const tbb::blocked_range<uint32_t>& r) {
+                        for (uint32_t v = r.begin(); v < r.end(); ++v)
+                          out[v] =
+                              read_attribute(a, base + size_t(v) * stride, gb_.position_decode);
+                      });
     return out;
   }
 

@@ -21,11 +21,16 @@ measure() {
   shift
   for _ in $(seq "$runs"); do
     eval "$prep"
-    /usr/bin/time -f "%e %M" -o "$work/time" "$@" >"$work/log" 2>&1 || {
+    # Wall time from the clock in nanoseconds (time's %e has 10 ms steps),
+    # the peak resident set from /usr/bin/time.
+    local start end
+    start=$(date +%s%N)
+    /usr/bin/time -f "%M" -o "$work/time" "$@" >"$work/log" 2>&1 || {
       cat "$work/log" >&2
       exit 1
     }
-    cat "$work/time"
+    end=$(date +%s%N)
+    echo "$(awk -v ns=$((end - start)) 'BEGIN {printf "%.3f", ns / 1e9}') $(cat "$work/time")"
   done | sort -n | awk -v n="$runs" '{w[NR]=$1; m[NR]=$2} END {print w[int((n+1)/2)], m[int((n+1)/2)]}'
 }
 
