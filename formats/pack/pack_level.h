@@ -9,7 +9,7 @@
 
 namespace kiln {
 
-// Fast: quickest to write, largest. Default: within a few percent of Max at
+// Fast: quickest to write, largest. Default: some 10 to 45% larger than Max at
 // a small fraction of its time. Max: smallest, the bytes kiln wrote before
 // levels existed (zstd 19, one frame per chunk).
 enum class PackLevel { Fast, Default, Max };
