@@ -2,12 +2,14 @@
 // exports stage) as soon as the ops it needs have finished, beside the ops
 // still running.
 #include <unistd.h>
+
 #include <atomic>
-#include <limits>
 #include <map>
 #include <memory>
+#include <set>
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include "baker/bake/bake_run.h"
 #include "baker/bake/export_stage.h"
@@ -48,12 +50,15 @@ class ExportStarter {
   // The evaluator's on_root_ready.
   void root_ready(size_t node, const Value& value) {
     run_.root_values[node] = value;  // before the counts, which publish it
+    std::vector<size_t> ready;
     for (size_t i : exports_of_.at(node))
-      if (waiting_[i].fetch_sub(1, std::memory_order_acq_rel) == 1) {
-        const double begin = run_.now_ms();
-        build_export(run_, i);
-        run_.time_stage("exports", begin, run_.now_ms());
-      }
+      if (waiting_[i].fetch_sub(1, std::memory_order_acq_rel) == 1) ready.push_back(i);
+    // Side by side: one material finishing last may complete many exports.
+    tbb::parallel_for(size_t(0), ready.size(), size_t(1), [&](size_t k) {
+      const double begin = run_.now_ms();
+      build_export(run_, ready[k]);
+      run_.time_stage("exports", begin, run_.now_ms());
+    });
   }
 
  private:
