@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <span>
 #include <stdexcept>
 
 #include <draco/compression/decode.h>
@@ -538,14 +539,49 @@ GltfEncodedMesh encode_mesh(const GltfMesh& mesh, const std::string& name, size_
   return out;
 }
 
-// Appends an encoded mesh's views, accessors and bytes to `bin` and returns
-// its primitives with their indices moved to where they went.
-json place_primitives(Binary& bin, const GltfEncodedMesh& e) {
-  while (bin.bytes.size() % 4 != 0) bin.bytes.push_back(0);
-  const size_t byte_base = bin.bytes.size();
+// The buffer of one file: its views and accessors, and its bytes as pieces
+// in order, each where it already lies (an encoded mesh's bytes, an image's
+// PNG), so that nothing is copied before the file itself is written. Views
+// start on 4-byte boundaries, as in Binary.
+struct Buffer {
+  json views = json::array();
+  json accessors = json::array();
+  std::vector<std::span<const uint8_t>> pieces;
+  size_t size = 0;
+
+  // Appends `bytes` after zero padding to a multiple of 4; returns their offset.
+  size_t append(std::span<const uint8_t> bytes) {
+    static const uint8_t kZeros[3] = {0, 0, 0};
+    if (size % 4 != 0) {
+      const size_t n = 4 - size % 4;
+      pieces.push_back({kZeros, n});
+      size += n;
+    }
+    const size_t at = size;
+    pieces.push_back(bytes);
+    size += bytes.size();
+    return at;
+  }
+
+  // A view of `bytes` that is neither vertex nor index data (images).
+  int add_view(std::span<const uint8_t> bytes) {
+    const size_t at = append(bytes);
+    views.push_back({{"buffer", 0}, {"byteOffset", at}, {"byteLength", bytes.size()}});
+    return int(views.size() - 1);
+  }
+
+  void write_to(std::vector<uint8_t>& out) const {
+    for (std::span<const uint8_t> p : pieces) out.insert(out.end(), p.begin(), p.end());
+  }
+};
+
+// Appends an encoded mesh's views, accessors and bytes (by reference: `e`
+// must outlive `bin`) to `bin` and returns its primitives with their indices
+// moved to where they went.
+json place_primitives(Buffer& bin, const GltfEncodedMesh& e) {
+  const size_t byte_base = bin.append(e.bytes);
   const int view_base = int(bin.views.size());
   const int accessor_base = int(bin.accessors.size());
-  bin.bytes.insert(bin.bytes.end(), e.bytes.begin(), e.bytes.end());
   for (json view : e.views) {
     view["byteOffset"] = view["byteOffset"].get<size_t>() + byte_base;
     bin.views.push_back(std::move(view));
@@ -574,7 +610,9 @@ json place_primitives(Binary& bin, const GltfEncodedMesh& e) {
 struct Model {
   json root = json::object();
   json images = json::array();
-  Binary bin;
+  Buffer bin;
+  // The meshes `bin` refers to, kept alive with it.
+  std::vector<std::shared_ptr<const GltfEncodedMesh>> meshes;
 };
 
 Model build_model(const GltfDocument& doc, const GltfWriteOptions& options) {
@@ -652,7 +690,8 @@ Model build_model(const GltfDocument& doc, const GltfWriteOptions& options) {
   bool draco_used = false, quantization_used = false;
   json meshes = json::array();
   std::vector<int> written_mesh(doc.meshes.size(), -1);
-  std::vector<std::shared_ptr<const GltfEncodedMesh>> encoded(doc.meshes.size());
+  std::vector<std::shared_ptr<const GltfEncodedMesh>>& encoded = model.meshes;
+  encoded.resize(doc.meshes.size());
   for (size_t mi = 0; mi < doc.meshes.size(); ++mi) {
     const GltfMesh& mesh = doc.meshes[mi];
     encoded[mi] = mesh.encoded
@@ -774,15 +813,14 @@ GltfEncodedMesh encode_gltf_mesh(const GltfMesh& mesh, size_t material_count,
 std::vector<uint8_t> build_glb(const GltfDocument& document, const GltfWriteOptions& options) {
   Model model = build_model(document, options);
   for (size_t i = 0; i < document.images.size(); ++i)
-    model.images[i]["bufferView"] =
-        model.bin.add_view(document.images[i].png.data(), document.images[i].png.size(), 0, 0);
+    model.images[i]["bufferView"] = model.bin.add_view(document.images[i].png);
   // glTF forbids a zero-length buffer: none when there is no binary data.
-  const std::vector<uint8_t>& bin = model.bin.bytes;
-  json buffer = bin.empty() ? json() : json{{"byteLength", bin.size()}};
+  const size_t bin_size = model.bin.size;
+  json buffer = bin_size == 0 ? json() : json{{"byteLength", bin_size}};
   std::string text = finish(model, std::move(buffer), -1);
   while (text.size() % 4 != 0) text.push_back(' ');  // JSON chunks pad with spaces
-  const size_t bin_chunk = (bin.size() + 3) / 4 * 4;
-  const uint64_t total = 12 + 8 + text.size() + (bin.empty() ? 0 : 8 + bin_chunk);
+  const size_t bin_chunk = (bin_size + 3) / 4 * 4;
+  const uint64_t total = 12 + 8 + text.size() + (bin_size == 0 ? 0 : 8 + bin_chunk);
   if (total > std::numeric_limits<uint32_t>::max())
     fail(str(total) + " bytes exceed the 4 GiB a GLB can hold");
 
@@ -794,10 +832,10 @@ std::vector<uint8_t> build_glb(const GltfDocument& document, const GltfWriteOpti
   put_u32(out, uint32_t(text.size()));
   out.insert(out.end(), {'J', 'S', 'O', 'N'});
   out.insert(out.end(), text.begin(), text.end());
-  if (!bin.empty()) {
+  if (bin_size != 0) {
     put_u32(out, uint32_t(bin_chunk));
     out.insert(out.end(), {'B', 'I', 'N', 0});
-    out.insert(out.end(), bin.begin(), bin.end());
+    model.bin.write_to(out);
     out.resize(size_t(total), 0);
   }
   return out;
@@ -820,11 +858,12 @@ std::vector<GltfFile> build_gltf(const GltfDocument& document, const std::string
   Model model = build_model(document, options);
   std::vector<GltfFile> files(1);
   files[0].name = stem + ".gltf";
-  const std::vector<uint8_t>& bin = model.bin.bytes;
   json buffer;
-  if (!bin.empty()) {
-    files.push_back({stem + ".bin", bin});
-    buffer = {{"byteLength", bin.size()}, {"uri", uri_of(stem + ".bin")}};
+  if (model.bin.size != 0) {
+    files.push_back({stem + ".bin", {}});
+    files.back().bytes.reserve(model.bin.size);
+    model.bin.write_to(files.back().bytes);
+    buffer = {{"byteLength", model.bin.size}, {"uri", uri_of(stem + ".bin")}};
   }
   for (size_t i = 0; i < document.images.size(); ++i) {
     const std::string file = stem + "_" + document.images[i].name + ".png";
