@@ -105,7 +105,8 @@ json options_json(const BakeRequestOptions& o) {
           {"jobs", o.jobs},
           {"gltf", o.gltf},
           {"preview_draco", o.preview_draco},
-          {"preview_quantize", o.preview_quantize}};
+          {"preview_quantize", o.preview_quantize},
+          {"pack_level", o.pack_level ? json(pack_level_name(*o.pack_level)) : json(nullptr)}};
 }
 
 BakeRequestOptions parse_options(const std::string& text) {
@@ -117,6 +118,8 @@ BakeRequestOptions parse_options(const std::string& text) {
   o.gltf = j.value("gltf", false);
   o.preview_draco = j.value("preview_draco", false);
   o.preview_quantize = j.value("preview_quantize", false);
+  if (j.contains("pack_level") && j["pack_level"].is_string())
+    o.pack_level = parse_pack_level(j["pack_level"].get<std::string>());
   return o;
 }
 
@@ -148,6 +151,7 @@ std::string content_key(const fs::path& in_dir, const std::vector<std::string>& 
   h.add(std::string_view(KILN_VERSION));
   h.add(o.project);
   h.add(uint64_t(o.gltf) | uint64_t(o.preview_draco) << 1 | uint64_t(o.preview_quantize) << 2);
+  h.add(o.pack_level ? pack_level_name(*o.pack_level) : std::string_view("project"));
   h.add(uint64_t(files.size()));
   for (const std::string& f : files) {
     h.add(f);
@@ -437,6 +441,7 @@ void BakeService::run(const std::string& id, Active& active) {
   bo.gltf_files = o.gltf;
   bo.preview.draco = o.preview_draco;
   bo.preview.quantize = o.preview_quantize;
+  bo.pack_level = o.pack_level;
   bo.cache = caches_->results();
   bo.store = caches_->store();
   bo.cancel = &active.cancel;

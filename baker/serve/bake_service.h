@@ -25,6 +25,7 @@
 #include "baker/serve/job_store.h"
 #include "baker/serve/upload.h"
 #include "formats/io/limits.h"
+#include "formats/pack/pack_level.h"
 
 namespace kiln {
 
@@ -46,6 +47,7 @@ struct BakeRequestOptions {
   bool gltf = false;    // also .gltf files beside each .glb
   bool preview_draco = false;
   bool preview_quantize = false;
+  std::optional<PackLevel> pack_level;  // pack_level=; empty: the project's, else default
 };
 
 // A refusal: the HTTP status, a one-line message and, for a project with

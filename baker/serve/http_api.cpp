@@ -68,15 +68,19 @@ std::optional<ServiceError> parse_request_options(const httplib::Request& req,
       ok = parse_flag(value, o.preview_draco);
     } else if (name == "preview_quantize") {
       ok = parse_flag(value, o.preview_quantize);
+    } else if (name == "pack_level") {
+      o.pack_level = parse_pack_level(value);
+      ok = o.pack_level.has_value();
     } else {
       return ServiceError{400, fmt::format("unknown parameter '{}'; expected project, jobs, gltf, "
-                                           "preview_draco or preview_quantize",
+                                           "preview_draco, preview_quantize or pack_level",
                                            name)};
     }
     if (!ok)
-      return ServiceError{
-          400, fmt::format("{}={}: expected {}", name, value,
-                           name == "jobs" ? "a thread count from 1 to 1024" : "true or false")};
+      return ServiceError{400, fmt::format("{}={}: expected {}", name, value,
+                                           name == "jobs"         ? "a thread count from 1 to 1024"
+                                           : name == "pack_level" ? "fast, default or max"
+                                                                  : "true or false")};
   }
   return std::nullopt;
 }

@@ -321,6 +321,10 @@ TEST(ServeApi, MalformedRequestsAre400Or415) {
   EXPECT_NE(error_of(r).find("unknown parameter 'jbos'"), std::string::npos) << r->body;
   EXPECT_EQ(post_json(c, tiny_project(1), "?jobs=0")->status, 400);
   EXPECT_EQ(post_json(c, tiny_project(1), "?gltf=maybe")->status, 400);
+  r = post_json(c, tiny_project(1), "?pack_level=huge");
+  EXPECT_EQ(r->status, 400);
+  EXPECT_NE(error_of(r).find("pack_level=huge: expected fast, default or max"), std::string::npos)
+      << r->body;
   EXPECT_EQ(post_json(c, tiny_project(1), "?project=p.kiln.json")->status, 400);
   EXPECT_EQ(post_tar(c, TarWriter().file("p.kiln.json", "{}").bytes(), "?project=../p")->status,
             400);
@@ -395,7 +399,15 @@ TEST(ServeApi, EqualBakesAreCoalescedIntoOne) {
   auto other = post_json(c, tiny_project(5), "?gltf=true");
   EXPECT_EQ(other->status, 201);
   EXPECT_NE(body_json(other).value("id", ""), id);
-  EXPECT_EQ(body_json(c.Get("/v1/bakes"))["bakes"].size(), 2u);
+  // Another pack level writes another pack: not the same bake.
+  auto max = post_json(c, tiny_project(5), "?pack_level=max");
+  EXPECT_EQ(max->status, 201);
+  const std::string max_id = body_json(max).value("id", "");
+  EXPECT_NE(max_id, id);
+  const json record = wait_for(c, max_id);
+  EXPECT_EQ(record.value("state", ""), "done");
+  EXPECT_EQ(record["options"]["pack_level"], "max");
+  EXPECT_EQ(body_json(c.Get("/v1/bakes"))["bakes"].size(), 3u);
 }
 
 TEST(ServeApi, ListPagesNewestFirst) {
