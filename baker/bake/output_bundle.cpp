@@ -15,18 +15,20 @@ namespace {
 
 using nlohmann::json;
 
+json vec3_json(const glm::vec3& v) {
+  return {v.x, v.y, v.z};
+}
+
+glm::vec3 vec3_from(const json& j) {
+  return {j.at(0).get<float>(), j.at(1).get<float>(), j.at(2).get<float>()};
+}
+
 json bounds_to_json(const PreviewBounds& b) {
-  return {b.valid, {b.min.x, b.min.y, b.min.z}, {b.max.x, b.max.y, b.max.z}};
+  return {b.valid, vec3_json(b.min), vec3_json(b.max)};
 }
 
 PreviewBounds bounds_from_json(const json& j) {
-  PreviewBounds b;
-  b.valid = j.at(0).get<bool>();
-  for (int k = 0; k < 3; ++k) {
-    b.min[k] = j.at(1).at(k).get<float>();
-    b.max[k] = j.at(2).at(k).get<float>();
-  }
-  return b;
+  return {j.at(0).get<bool>(), vec3_from(j.at(1)), vec3_from(j.at(2))};
 }
 
 // Whether `name` is one plain file name: a damaged entry must not make a bake
@@ -67,8 +69,9 @@ Hash128 output_bundle_key(const Graph& graph, const std::string& project_name,
 Hash128 export_entry_key(const Graph& graph, size_t export_index, const BakeOptions& opts) {
   const ResolvedExport& x = graph.exports.at(export_index);
   Hasher h;
-  h.add("kiln export 3 " KILN_VERSION);  // 3: defaults as for the outputs key; the preview mesh
-                                         // encoded
+  // 2: compact defaults (as for the outputs key); 3: the preview mesh
+  // encoded; 4: its slots read off the encoded mesh.
+  h.add("kiln export 4 " KILN_VERSION);
   add_preview_options(h, opts);
   add_export(h, graph, x);
   // Previews name the op they show.
@@ -77,14 +80,6 @@ Hash128 export_entry_key(const Graph& graph, size_t export_index, const BakeOpti
 }
 
 namespace {
-
-json vec3_json(const glm::vec3& v) {
-  return {v.x, v.y, v.z};
-}
-
-glm::vec3 vec3_from(const json& j) {
-  return {j.at(0).get<float>(), j.at(1).get<float>(), j.at(2).get<float>()};
-}
 
 json preview_mesh_json(const PreviewMesh& m) {
   const GltfEncodedMesh& e = *m.encoded;
@@ -96,8 +91,6 @@ json preview_mesh_json(const PreviewMesh& m) {
           {"node_scale", e.node_scale},
           {"draco", e.draco},
           {"bytes", e.bytes.size()},
-          {"slots", m.slots},
-          {"lines", m.lines},
           {"min", vec3_json(m.bounds_min)},
           {"max", vec3_json(m.bounds_max)}};
 }
@@ -117,10 +110,6 @@ PreviewMesh preview_mesh_from(const json& j, std::span<const uint8_t> bytes) {
     throw std::runtime_error("a preview mesh's primitives do not match its materials");
   PreviewMesh m;
   m.encoded = std::move(e);
-  m.slots = j.at("slots").get<std::vector<int>>();
-  m.lines = j.at("lines").get<std::vector<bool>>();
-  if (m.slots.size() != m.encoded->primitives.size() || m.lines.size() != m.slots.size())
-    throw std::runtime_error("a preview mesh's slots do not match its primitives");
   m.bounds_min = vec3_from(j.at("min"));
   m.bounds_max = vec3_from(j.at("max"));
   return m;

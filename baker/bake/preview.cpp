@@ -367,8 +367,6 @@ PreviewMesh encode_preview_mesh(const PreviewSource& source, const GltfWriteOpti
       out.bounds_min = glm::min(out.bounds_min, v);
       out.bounds_max = glm::max(out.bounds_max, v);
     }
-    out.slots.push_back(p.material);
-    out.lines.push_back(p.mode == GltfMode::lines);
   }
   out.encoded = std::make_shared<const GltfEncodedMesh>(
       encode_gltf_mesh(mesh, source.materials.size(), options));
@@ -380,11 +378,13 @@ void PreviewBuilder::add(const PreviewSource& source, const PreviewMesh& preview
   mesh.name = source.name;
   mesh.extras = preview_extras(source);
   mesh.encoded = preview.encoded;
-  for (size_t k = 0; k < preview.slots.size(); ++k)
-    mesh.encoded_materials.push_back(
-        preview.slots[k] < 0
-            ? -1
-            : material_for(source.materials.at(size_t(preview.slots[k])), preview.lines[k]));
+  const GltfEncodedMesh& encoded = *preview.encoded;
+  for (size_t k = 0; k < encoded.materials.size(); ++k) {
+    const int slot = encoded.materials[k];
+    mesh.encoded_materials.push_back(slot < 0 ? -1
+                                              : material_for(source.materials.at(size_t(slot)),
+                                                             encoded.mode(k) == GltfMode::lines));
+  }
   lo_ = glm::min(lo_, preview.bounds_min);
   hi_ = glm::max(hi_, preview.bounds_max);
   GltfNode node;

@@ -34,11 +34,9 @@ struct PreviewSource {
 // One export's preview mesh, converted from its GeoBuffers and encoded once:
 // the export's own file and the scene both place it as it is.
 struct PreviewMesh {
+  // Its primitives' `materials` are the export's material slots they show
+  // (-1: none, as for unshaded programs).
   std::shared_ptr<const GltfEncodedMesh> encoded;
-  // Per encoded primitive: the export's material slot it shows (-1: none, as
-  // for unshaded programs), and whether it is drawn as lines.
-  std::vector<int> slots;
-  std::vector<bool> lines;
   // Bounds of its positions (min > max when it has none).
   glm::vec3 bounds_min{std::numeric_limits<float>::max()};
   glm::vec3 bounds_max{std::numeric_limits<float>::lowest()};

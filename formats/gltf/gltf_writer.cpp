@@ -805,6 +805,11 @@ std::string uri_of(const std::string& name) {
 
 }  // namespace
 
+GltfMode GltfEncodedMesh::mode(size_t k) const {
+  return primitives.at(k).value("mode", kModeTriangles) == kModeLines ? GltfMode::lines
+                                                                      : GltfMode::triangles;
+}
+
 GltfEncodedMesh encode_gltf_mesh(const GltfMesh& mesh, size_t material_count,
                                  const GltfWriteOptions& options) {
   return encode_mesh(mesh, label("mesh", mesh.name, 0), material_count, options);

@@ -127,6 +127,9 @@ struct GltfEncodedMesh {
   nlohmann::json node_translation;
   nlohmann::json node_scale;
   bool draco = false;  // some primitive is KHR_draco_mesh_compression
+
+  // How primitive `k` draws: triangles or lines.
+  GltfMode mode(size_t k) const;
 };
 
 // Encodes `mesh.primitives` (primitives without an index are left out) as

@@ -121,7 +121,7 @@ TEST(ExportEntry, RoundTripsGeoBuffersAndThePreviewMesh) {
   for (size_t i = 0; i < e.geobuffers.size(); ++i)
     EXPECT_EQ(kiln::encode_geobuffer(back->geobuffers[i]), kiln::encode_geobuffer(e.geobuffers[i]));
   // The preview mesh writes the same file.
-  EXPECT_EQ(back->preview.slots, e.preview.slots);
+  EXPECT_EQ(back->preview.encoded->materials, e.preview.encoded->materials);
   EXPECT_EQ(back->preview.bounds_max, e.preview.bounds_max);
   EXPECT_GT(back->preview.encoded->bytes.size(), 0u);
   EXPECT_EQ(preview_glb(*back), preview_glb(e));
@@ -133,7 +133,9 @@ TEST(ExportEntry, RejectsTruncatedBytesAndMismatchedPrimitives) {
   for (size_t n : {size_t(0), size_t(7), size_t(40), bytes.size() / 2, bytes.size() - 1})
     EXPECT_FALSE(kiln::decode_export_entry(std::span(bytes).first(n), why)) << n;
   kiln::ExportEntry e = sample_export();
-  e.preview.slots.push_back(0);  // a slot for a primitive that is not there
+  auto encoded = std::make_shared<kiln::GltfEncodedMesh>(*e.preview.encoded);
+  encoded->materials.push_back(0);  // a slot for a primitive that is not there
+  e.preview.encoded = encoded;
   EXPECT_FALSE(kiln::decode_export_entry(kiln::encode_export_entry(e), why));
 }
 
