@@ -214,6 +214,11 @@ TEST_F(Incremental, ExplainSaysWhyEachOpWouldRun) {
       std::string::npos)
       << text.out;
   EXPECT_NE(text.out.find("3 ops would run, 2 would be loaded"), std::string::npos) << text.out;
+  // Without a cache there is nothing to explain: a usage error, not a list of ops that run.
+  RunResult off = kiln({"explain", project.string(), "--no-cache"});
+  EXPECT_EQ(off.code, 2);
+  EXPECT_NE(off.err.find("--no-cache leaves nothing to explain"), std::string::npos) << off.err;
+  EXPECT_EQ(off.out, "");
 }
 
 TEST_F(Incremental, TwoBakesSharingOneCacheAtOnceBothSucceed) {
