@@ -94,6 +94,14 @@ p = json.load(open(sys.argv[1]))["projects"][0]
 ev = p["stages"]["evaluate"]
 print(f"|   stages (ms) | {', '.join(f'{k} {v:.0f}' for k, v in p['stages'].items())} | | (bake - evaluate) / evaluate: {(p['ms'] - ev) / ev:.2f} |")
 PY
+tex_pack=$(stat -c %s "$work/out/textures.kpack")
+# The same cold bake at --pack-level max: what the default level saves in
+# time and costs in bytes, whole process.
+read -r max_s max_kb < <(measure "$fresh" "$kiln" bake "$here/textures.kiln.json" -o "$work/out" \
+  --no-cache -q --pack-level max)
+max_pack=$(stat -c %s "$work/out/textures.kpack")
+row "kiln bake textures --pack-level max (cold)" "$max_s" "$max_kb" \
+  "default takes $(ratio "$tex_s" "$max_s") x its time for $(ratio "$tex_pack" "$max_pack") x its pack ($tex_pack / $max_pack bytes)"
 "$kiln" bake "$here/textures.kiln.json" -o "$work/out" --cache-dir "$work/cache" -q
 read -r noop_s noop_kb < <(measure : "$kiln" bake "$here/textures.kiln.json" -o "$work/out" \
   --cache-dir "$work/cache" -q)
