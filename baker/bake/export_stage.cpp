@@ -88,7 +88,7 @@ void build_texture_export(BakeRun& run, size_t i, ExportOutput& out) {
 // The export's pack chunks (its GeoBuffers, its texture or its materials'
 // textures) encoded now, beside the ops still running, into
 // run.chunk_encodings, where the pack finds them.
-void encode_pack_chunks(BakeRun& run, ExportOutput& out) {
+void encode_export_chunks(BakeRun& run, ExportOutput& out) {
   std::vector<PackMeshExport> meshes;
   std::vector<PackTextureExport> textures;
   if (out.is_mesh)
@@ -98,8 +98,11 @@ void encode_pack_chunks(BakeRun& run, ExportOutput& out) {
   PackBuildStats stats;
   std::exception_ptr error;
   try {
-    build_pack(assemble_pack(run.project.name, meshes, textures, &run.texture_chunks),
-               &run.chunk_encodings, &stats, run.pack_level);
+    std::vector<PackChunkInput> chunks =
+        assemble_pack(run.project.name, meshes, textures, &run.texture_chunks);
+    // The meta chunk is the whole pack's, made at its end.
+    std::erase_if(chunks, [](const PackChunkInput& c) { return c.kind == ChunkKind::Meta; });
+    encode_pack_chunks(chunks, run.chunk_encodings, &stats, run.pack_level);
   } catch (...) {
     error = std::current_exception();
   }
@@ -191,7 +194,7 @@ void build_export(BakeRun& run, size_t i) {
       build_mesh_export(run, i, out);
     else
       build_texture_export(run, i, out);
-    encode_pack_chunks(run, out);
+    encode_export_chunks(run, out);
   } catch (const std::exception& e) {
     out.error = e.what();
   }

@@ -227,12 +227,13 @@ ChunkKey chunk_encoding_key(const PackChunkInput& chunk, PackLevel level) {
   return {h.high64, h.low64};
 }
 
-std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
-                                ChunkEncodingCache* cache, PackBuildStats* stats, PackLevel level) {
-  std::set<std::string_view> names;
-  for (size_t i = 0; i < chunks.size(); ++i) check_input(i, chunks[i], names);
-  if (chunks.size() > UINT32_MAX) throw PackError("too many chunks");
+namespace {
 
+// Every chunk's stored form, in parallel (see build_pack), with the cache's
+// encodings where it has them; `stats` (optional) counts them.
+std::vector<EncodedChunk> encode_chunks(const std::vector<PackChunkInput>& chunks,
+                                        ChunkEncodingCache* cache, PackBuildStats* stats,
+                                        PackLevel level) {
   // Stored bytes first, so that every offset is known before anything is
   // laid out. Each chunk is encoded on its own, so the order in which the
   // tasks run cannot change any byte; chunks of the same bytes and codec
@@ -297,6 +298,28 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
       }
     }
   }
+  return encoded;
+}
+
+// Every chunk checked before anything is encoded.
+void check_chunks(const std::vector<PackChunkInput>& chunks) {
+  std::set<std::string_view> names;
+  for (size_t i = 0; i < chunks.size(); ++i) check_input(i, chunks[i], names);
+  if (chunks.size() > UINT32_MAX) throw PackError("too many chunks");
+}
+
+}  // namespace
+
+void encode_pack_chunks(const std::vector<PackChunkInput>& chunks, ChunkEncodingCache& cache,
+                        PackBuildStats* stats, PackLevel level) {
+  check_chunks(chunks);
+  encode_chunks(chunks, &cache, stats, level);
+}
+
+std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
+                                ChunkEncodingCache* cache, PackBuildStats* stats, PackLevel level) {
+  check_chunks(chunks);
+  const std::vector<EncodedChunk> encoded = encode_chunks(chunks, cache, stats, level);
   std::vector<Codec> codecs(chunks.size());
   for (size_t i = 0; i < chunks.size(); ++i) codecs[i] = encoded[i].codec;
   auto decoded_size = [&](size_t i) -> uint64_t { return encoded[i].decoded_size; };

@@ -93,6 +93,12 @@ std::vector<uint8_t> build_pack(const std::vector<PackChunkInput>& chunks,
                                 PackBuildStats* stats = nullptr,
                                 PackLevel level = PackLevel::Default);
 
+// The encoding half of build_pack: every chunk checked and encoded (or found
+// in `cache`) and the encodings offered to `cache`, without laying out a
+// pack. For encoding chunks early, ahead of the build_pack that takes them.
+void encode_pack_chunks(const std::vector<PackChunkInput>& chunks, ChunkEncodingCache& cache,
+                        PackBuildStats* stats = nullptr, PackLevel level = PackLevel::Default);
+
 // build_pack, then an atomic write (temporary file and rename).
 void write_pack(const std::filesystem::path& path, const std::vector<PackChunkInput>& chunks,
                 PackLevel level = PackLevel::Default);

@@ -129,6 +129,22 @@ TEST(PackLevels, EveryLevelDecodesToTheSameChunks) {
   EXPECT_TRUE(split) << "no chunk is big enough to be split into frames";
 }
 
+TEST(PackLevels, ChunksEncodedAheadLeaveThePackNothingToEncodeAndTheSameBytes) {
+  const std::vector<PackChunkInput>& chunks = project().chunks;
+  for (PackLevel level : kLevels) {
+    SCOPED_TRACE(std::string(pack_level_name(level)));
+    test::MemoryChunkCache cache;
+    PackBuildStats ahead;
+    encode_pack_chunks(chunks, cache, &ahead, level);
+    EXPECT_GT(ahead.chunks_encoded, 0u);
+    PackBuildStats stats;
+    const Bytes pack = build_pack(chunks, &cache, &stats, level);
+    EXPECT_EQ(stats.chunks_encoded, 0u);
+    EXPECT_EQ(stats.chunks_cached, ahead.chunks_encoded + ahead.chunks_cached);
+    EXPECT_EQ(pack, build_pack(chunks, nullptr, nullptr, level));
+  }
+}
+
 TEST(PackLevels, MaxIsOneLevel19FramePerChunk) {
   const std::vector<PackChunkInput>& chunks = project().chunks;
   const Bytes pack = build_pack(chunks, nullptr, nullptr, PackLevel::Max);
